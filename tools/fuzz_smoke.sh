@@ -46,7 +46,9 @@ for t in $targets; do
     if ! cargo "${toolchain[@]}" fuzz run "$t" "fuzz/corpus/$t" -- \
         -max_total_time="$seconds" -rss_limit_mb=512 -max_len=65536 -timeout=5 \
         -print_final_stats=1 >"$probe/$t.log" 2>&1; then
-        tail -n 60 "$probe/$t.log"
+        # the finding (panic message, or libFuzzer's timeout / out-of-memory report) and its input
+        grep -a -A8 -E "panicked at|ERROR: libFuzzer|==ERROR" "$probe/$t.log" | head -n 40 || true
+        grep -a -E "Test unit written to|SUMMARY" "$probe/$t.log" || tail -n 30 "$probe/$t.log"
         failed+=("$t")
     else
         grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb|Done)' "$probe/$t.log" || true
