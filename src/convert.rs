@@ -45,7 +45,7 @@ pub fn select_range(
     };
     let mut total = 0u64;
     for path in inputs {
-        total += io::input::count_events(path)?;
+        total += count_for_chunks(path)?;
     }
     let mut selected = total.saturating_sub(skip);
     if let Some(m) = max {
@@ -53,6 +53,18 @@ pub fn select_range(
     }
     let (a, b) = io::input::chunk_range(i, n, selected);
     Ok((skip + a, Some(b - a)))
+}
+
+/// The event count of `path` for `--chunk`: refused for standard input,
+/// which cannot be read twice (once to count, once to convert).
+pub fn count_for_chunks(path: &str) -> Result<u64> {
+    if path == "-" {
+        return Err(Error::Usage(
+            "--chunk needs the number of events before reading: give files, not standard input (-)"
+                .into(),
+        ));
+    }
+    io::input::count_events(path)
 }
 
 /// Counts of a conversion, printed by the binary.

@@ -3,7 +3,7 @@
 //! appear only when complete, a full disk, a closed pipe, and the accounting
 //! of every event in the summaries.
 //!
-//! quirk-observe is not covered yet: its binary is still a stub (`fn main() {}`).
+//! quirk-observe's binary is covered in tests/observe.rs.
 
 mod common;
 
@@ -187,6 +187,16 @@ fn usage_errors_exit_1_and_write_nothing() {
     let out_s = path_str(&out);
     let cases: Vec<(&str, Vec<&str>, &str)> = vec![
         (MERGE, vec![prod, "--efrac", "0.5", "--bogus"], "--bogus"),
+        (
+            MERGE,
+            vec!["-", "--efrac", "0.5", "--chunk", "1/2", "-o", out_s],
+            "--chunk needs the number of events before reading: give files, not standard input",
+        ),
+        (
+            CONVERT,
+            vec!["-", out_s, "--chunk", "1/2"],
+            "--chunk needs the number of events before reading: give files, not standard input",
+        ),
         (
             MERGE,
             vec![prod, "--efrac", "2", "-o", out_s],

@@ -88,6 +88,30 @@ fn hepmc3_repeated_vertex_and_particle_attributes() {
     harness::hepmc3(&data);
 }
 
+/// A HepMC3 vertex whose incoming list is empty (`[\f]`: only blanks inside): the reader
+/// takes it, the writer dissolves it by design (HepMC3's reader refuses `V id status []`), so
+/// the round trip has one vertex fewer; the harness asserted equal counts and reported a crash.
+/// Now it expects the dissolved vertices to be missing, and the particles to be all there.
+#[test]
+fn hepmc3_vertex_without_incoming_particles_is_dissolved() {
+    use quirk_merge::io::WriteOptions;
+    let data = fixture("hepmc3", "vertex_without_incoming_particles.hepmc3");
+    let mut reader = hepmc3::Reader::new(&data[..], "t").expect("header");
+    let mut event = Event::new();
+    assert!(reader.read_event(&mut event).expect("event"));
+    assert_eq!((event.particles.len(), event.vertices.len()), (2, 1));
+    assert!(event.vertices[0].incoming.is_empty());
+    let mut writer = hepmc3::Writer::new(Vec::new(), WriteOptions::default());
+    writer
+        .write_event(&event, reader.run_info())
+        .expect("write");
+    let out = writer.finish(reader.run_info()).expect("finish");
+    let text = String::from_utf8(out).unwrap();
+    assert!(!text.lines().any(|l| l.starts_with("V ")), "{text}");
+    assert!(text.lines().any(|l| l.starts_with("P 2 0 21 ")), "{text}");
+    harness::hepmc3(&data);
+}
+
 /// Replay a whole corpus directory without cargo-fuzz (triage aid, not run by default):
 /// `FUZZ_TARGET=lhe FUZZ_DIR=fuzz/corpus/lhe cargo test --test fuzz_regressions -- --ignored`.
 #[test]
@@ -142,4 +166,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 2;
+const FIXTURES: usize = 3;

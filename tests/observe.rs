@@ -1034,3 +1034,233 @@ fn corpus_hepmc_gives_one_row_per_event() {
         .skip(1)
         .all(|l| !l.contains(",nan,nan,nan,nan") || l.contains(",0,")));
 }
+
+fn observe_to(args: &[&str], out: &Path) -> std::process::Output {
+    let o = bin()
+        .arg("observe")
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "observe {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// `observe --chunk I/N` for every I, joined by `join`, is byte for byte the
+/// single run, for inputs counted by a scan (HepMC) and by a full read
+/// (particle table, Delphes object table), and for N above the event count.
+#[test]
+fn binary_observe_chunks_join_to_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("table.csv"), 23, 30, 5);
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let inputs = [
+        fixtures.join("qcd_dijet.hepmc2.gz"),
+        d.join("table.csv"),
+        fixtures.join("delphes/events.csv"),
+    ];
+    for input in &inputs {
+        let single = d.join("single.csv");
+        observe_to(&[path_str(input)], &single);
+        let whole = std::fs::read(&single).unwrap();
+        let rows = whole.iter().filter(|&&b| b == b'\n').count() - 1;
+        assert!(rows > 0, "{input:?}");
+        for n in [1usize, 2, 3, 7, rows + 3] {
+            let mut parts = Vec::new();
+            let mut counted = 0;
+            for i in 1..=n {
+                let part = d.join(format!("part{i}.csv"));
+                let o = observe_to(&[path_str(input), "--chunk", &format!("{i}/{n}")], &part);
+                let text = std::fs::read_to_string(&part).unwrap();
+                let here = text.lines().count() - 1;
+                // chunk i holds events floor((i-1)T/n) .. floor(iT/n)
+                assert_eq!(here, i * rows / n - (i - 1) * rows / n, "{input:?} {i}/{n}");
+                assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("chunk {i}/{n}")));
+                counted += here;
+                parts.push(part);
+            }
+            assert_eq!(counted, rows);
+            let joined = d.join("joined.csv");
+            let st = bin()
+                .arg("join")
+                .args(&parts)
+                .arg("-o")
+                .arg(&joined)
+                .output()
+                .unwrap();
+            assert!(st.status.success());
+            assert_eq!(
+                std::fs::read(&joined).unwrap(),
+                whole,
+                "{input:?}: {n} chunks joined differ from the single run"
+            );
+        }
+    }
+    // chunks after --max-events split the first M events
+    let fixture = path_str(&inputs[0]);
+    let first = d.join("first20.csv");
+    observe_to(&[fixture, "--max-events", "20"], &first);
+    let a = d.join("a.csv");
+    let b = d.join("b.csv");
+    observe_to(&[fixture, "--max-events", "20", "--chunk", "1/2"], &a);
+    observe_to(&[fixture, "--max-events", "20", "--chunk", "2/2"], &b);
+    let joined = d.join("ab.csv");
+    assert!(bin()
+        .args(["join", path_str(&a), path_str(&b), "-o", path_str(&joined)])
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(
+        std::fs::read(&joined).unwrap(),
+        std::fs::read(&first).unwrap()
+    );
+}
+
+/// A sample given as several files (the chunks) gives the same yield table
+/// and histograms as the single file: counts are summed, then normalised.
+/// The chunks given as separate samples would each be normalised to the full
+/// cross section, so that answer must differ.
+#[test]
+fn binary_select_and_plot_combine_chunk_files_as_one_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("sig.csv"), 40, 150, 11);
+    write_sample(&d.join("bkg.csv"), 90, 10, 12);
+    let sig = d.join("sig_obs.csv");
+    let bkg = d.join("bkg_obs.csv");
+    observe_to(&[path_str(&d.join("sig.csv")), "--xsec", "0.5"], &sig);
+    observe_to(&[path_str(&d.join("bkg.csv")), "--xsec", "1000"], &bkg);
+    let mut sig_parts = Vec::new();
+    for i in 1..=3 {
+        let p = d.join(format!("sig_{i}.csv"));
+        let input = d.join("sig.csv");
+        let chunk = format!("{i}/3");
+        observe_to(&[path_str(&input), "--xsec", "0.5", "--chunk", &chunk], &p);
+        sig_parts.push(p.to_str().unwrap().to_string());
+    }
+    let mut bkg_parts = Vec::new();
+    for i in 1..=4 {
+        let p = d.join(format!("bkg_{i}.csv"));
+        let input = d.join("bkg.csv");
+        let chunk = format!("{i}/4");
+        observe_to(&[path_str(&input), "--xsec", "1000", "--chunk", &chunk], &p);
+        bkg_parts.push(p.to_str().unwrap().to_string());
+    }
+    let table = |signal: &[String], background: &[Vec<String>]| -> String {
+        let mut c = bin();
+        c.args([
+            "select",
+            "--mass",
+            "1500",
+            "--window",
+            "2500:3500",
+            "--csv",
+            "-",
+        ]);
+        c.args(["--label", "sig"]).arg("--signal").args(signal);
+        for b in background {
+            c.arg("--background").args(b);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let single = table(
+        &[sig.to_str().unwrap().into()],
+        &[vec![bkg.to_str().unwrap().into()]],
+    );
+    let combined = table(&sig_parts, &[bkg_parts.clone()]);
+    // labels of the background differ (bkg_obs vs bkg): compare with them removed
+    let strip = |t: &str| t.replace("bkg_obs", "B").replace("bkg", "B");
+    assert_eq!(strip(&single), strip(&combined));
+    let separate: Vec<Vec<String>> = bkg_parts.iter().map(|p| vec![p.clone()]).collect();
+    assert_ne!(strip(&single), strip(&table(&sig_parts, &separate)));
+
+    let plot = |out: &str, signal: &[String], background: &[String]| -> Vec<u8> {
+        let o = bin()
+            .args([
+                "plot",
+                "--label",
+                "s",
+                "--background-label",
+                "b",
+                "--signal",
+            ])
+            .args(signal)
+            .arg("--background")
+            .args(background)
+            .args(["-o", path_str(&d.join(out))])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(d.join(out).join("histograms.csv")).unwrap()
+    };
+    assert_eq!(
+        plot(
+            "p1",
+            &[sig.to_str().unwrap().into()],
+            &[bkg.to_str().unwrap().into()]
+        ),
+        plot("p2", &sig_parts, &bkg_parts)
+    );
+    // window: the 68% rule on the chunks is the rule on the whole
+    let window = |files: &[String]| {
+        let o = bin()
+            .args(["window", "--mass", "1000"])
+            .args(files)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o.stdout
+    };
+    assert_eq!(window(&[sig.to_str().unwrap().into()]), window(&sig_parts));
+}
+
+#[test]
+fn binary_chunk_and_join_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("t.csv"), 5, 3, 3);
+    // standard input cannot be counted and read again
+    let mut child = bin()
+        .args(["observe", "-", "--chunk", "1/2"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdin.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("standard input"));
+    for bad in ["0/2", "3/2", "x/2", "1/0"] {
+        let o = bin()
+            .args(["observe", path_str(&d.join("t.csv")), "--chunk", bad])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "--chunk {bad}");
+    }
+    // join takes only observables CSVs, and writes nothing on failure
+    let out = d.join("j.csv");
+    let o = bin()
+        .args(["join", path_str(&d.join("t.csv")), "-o", path_str(&out)])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("observables CSV"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!out.exists());
+}

@@ -105,10 +105,19 @@ fn round_trip(event: &Event, run: &RunInfo, write: WriteFn, read: ReadFn, format
         return; // a writer may refuse an event
     };
     let counts = |e: &Event| (e.particles.len(), e.vertices.len());
+    // The HepMC3 writer dissolves vertices without incoming particles (HepMC3's reader
+    // refuses `V id status []`): they are not written, by design.
+    let expected = |e: &Event| match format {
+        "hepmc3" => (
+            e.particles.len(),
+            e.vertices.iter().filter(|v| !v.incoming.is_empty()).count(),
+        ),
+        _ => counts(e),
+    };
     let (again, run_again) = read(&first);
     check_event(&again);
     assert_eq!(
-        counts(event),
+        expected(event),
         counts(&again),
         "{format} round trip changed the (particle, vertex) counts\n{}",
         String::from_utf8_lossy(&first)

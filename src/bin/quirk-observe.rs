@@ -1,17 +1,19 @@
 //! quirk-observe: the track observables, dijet selection, yields and plots of
 //! the quirk search, from truth-level event files or Delphes-like text.
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use quirk_merge::cli;
 use quirk_merge::io::float::{push_f64, push_int, FloatStyle};
 use quirk_merge::io::Output;
 use quirk_merge::observe::analysis::{
     self, PlotConfig, PlotCuts, SampleSpec, SelectConfig, SignalSpec,
 };
-use quirk_merge::observe::csv::ObservablesWriter;
+use quirk_merge::observe::csv::{ObservablesReader, ObservablesWriter};
 use quirk_merge::observe::model::{table_csv, table_text, ModelPoint};
 use quirk_merge::observe::plot::{csv_rows, svg, CSV_HEADER};
 use quirk_merge::observe::{
-    AntiKt, EventInputs, EventSource, Observables, ObserveOptions, Observer, Preselection, Window,
+    source, AntiKt, EventInputs, EventSource, Observables, ObserveOptions, Observer, Preselection,
+    Window,
 };
 use quirk_merge::{Error, Result};
 use std::io::Write;
@@ -31,6 +33,11 @@ Examples:
 
   # normalised histograms of every observable after the preselection
   quirk-observe plot --signal sig.csv --background dijet.csv --cuts preselection -o plots/
+
+  # a big sample in 4 chunks (e.g. a Slurm array), joined, and its rows used as one sample
+  quirk-observe observe dijet.hepmc --chunk 2/4 -o dijet_2.csv        # ... 1/4 .. 4/4
+  quirk-observe join dijet_1.csv dijet_2.csv dijet_3.csv dijet_4.csv -o dijet.csv
+  quirk-observe select --signal sig.csv --mass 1500 --background dijet_*.csv --background-xsec 1.2e6
 
   # branching ratio and pion multiplicity on a grid
   quirk-observe model --masses 750,1000,1500 --lambdas 10,50,200 --efrac 0.2,1
@@ -56,6 +63,8 @@ struct Cli {
 enum Command {
     /// Per-event observables as CSV, one row per event (m_jj, y*, jets, N_tracks, track shapes)
     Observe(ObserveCmd),
+    /// Join observables CSVs (e.g. the chunks of `observe --chunk`) into one, in order
+    Join(JoinCmd),
     /// Anti-kt jets and their constituents per event as JSON lines (for cross-checks)
     Jets(JetsCmd),
     /// Preselection, signal region, N_tracks cuts, expected S, B and S/sqrt(B) (Table I)
@@ -140,8 +149,22 @@ struct ObserveCmd {
     /// Stop after this many events
     #[arg(long)]
     max_events: Option<u64>,
+    /// Process only chunk I of N of the events (contiguous shares of all inputs together, after
+    /// --max-events: events floor((I-1)T/N) .. floor(IT/N) of T; see README "Chunks")
+    #[arg(long, value_name = "I/N", value_parser = cli::parse_chunk)]
+    chunk: Option<(u64, u64)>,
     #[command(flatten)]
     observe: ObserveArgs,
+}
+
+#[derive(Args)]
+struct JoinCmd {
+    /// Observables CSVs written by `observe`, in order
+    #[arg(required = true)]
+    inputs: Vec<String>,
+    /// Output CSV (`-`: standard output; `.gz`: compressed)
+    #[arg(short, long, default_value = "-")]
+    output: String,
 }
 
 #[derive(Args)]
@@ -164,8 +187,9 @@ struct JetsCmd {
 
 #[derive(Args)]
 struct SelectCmd {
-    /// Signal sample (event file or observables CSV); repeat for several columns
-    #[arg(long, required = true, help_heading = "Samples")]
+    /// Signal sample: one or several files read as one sample (event files or observables CSVs,
+    /// e.g. the chunks of one run); repeat --signal for several columns
+    #[arg(long, required = true, num_args = 1.., value_name = "FILE", help_heading = "Samples")]
     signal: Vec<String>,
     /// Labels of the signals, in the order of --signal (default: file names)
     #[arg(long, help_heading = "Samples")]
@@ -179,8 +203,9 @@ struct SelectCmd {
     /// Signal cross sections in pb, in the order of --signal (default: from the files)
     #[arg(long, value_delimiter = ',', help_heading = "Samples")]
     signal_xsec: Vec<f64>,
-    /// Background sample; several are added with their cross sections
-    #[arg(long, required = true, help_heading = "Samples")]
+    /// Background sample: one or several files read as one sample; repeat --background for
+    /// several samples, added with their cross sections
+    #[arg(long, required = true, num_args = 1.., value_name = "FILE", help_heading = "Samples")]
     background: Vec<String>,
     /// Labels of the backgrounds
     #[arg(long, help_heading = "Samples")]
@@ -208,8 +233,9 @@ struct SelectCmd {
 
 #[derive(Args)]
 struct WindowCmd {
-    /// Signal sample (event file or observables CSV)
-    signal: String,
+    /// Signal sample (event files or observables CSVs, read one after the other as one sample)
+    #[arg(required = true)]
+    signal: Vec<String>,
     /// Quirk mass m in GeV
     #[arg(long)]
     mass: f64,
@@ -234,14 +260,16 @@ enum CutsArg {
 
 #[derive(Args)]
 struct PlotCmd {
-    /// Signal samples (each its own histogram)
-    #[arg(long, help_heading = "Samples")]
+    /// Signal sample: one or several files read as one sample; repeat for several (each its own
+    /// histogram)
+    #[arg(long, num_args = 1.., value_name = "FILE", help_heading = "Samples")]
     signal: Vec<String>,
     /// Labels of the signals
     #[arg(long, help_heading = "Samples")]
     label: Vec<String>,
-    /// Background samples (summed into one histogram)
-    #[arg(long, help_heading = "Samples")]
+    /// Background sample: one or several files read as one sample; repeat for several (summed
+    /// into one histogram with their cross sections)
+    #[arg(long, num_args = 1.., value_name = "FILE", help_heading = "Samples")]
     background: Vec<String>,
     /// Labels of the backgrounds
     #[arg(long, help_heading = "Samples")]
@@ -294,7 +322,10 @@ fn parse_window(s: &str) -> std::result::Result<Window, String> {
 }
 
 fn main() {
-    let cli = match Cli::try_parse() {
+    let parsed = Cli::command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m).map(|cli| (cli, m)));
+    let (cli, matches) = match parsed {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 1 } else { 0 };
@@ -302,7 +333,7 @@ fn main() {
             std::process::exit(code);
         }
     };
-    let code = match run(cli) {
+    let code = match run(cli, &matches) {
         Ok(()) => 0,
         Err(e) if e.is_broken_pipe() => 0,
         Err(e) => {
@@ -313,13 +344,28 @@ fn main() {
     std::process::exit(code);
 }
 
-fn run(cli: Cli) -> Result<()> {
+/// The files of each occurrence of a sample option (`--signal a b --signal c`:
+/// `[[a, b], [c]]`): one sample per occurrence.
+fn samples(m: Option<&ArgMatches>, id: &str) -> Vec<Vec<String>> {
+    m.and_then(|m| m.get_occurrences::<String>(id))
+        .map(|occ| occ.map(|files| files.cloned().collect()).collect())
+        .unwrap_or_default()
+}
+
+fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
     match cli.command {
         Command::Observe(c) => observe(c),
+        Command::Join(c) => join(c),
         Command::Jets(c) => jets(c),
-        Command::Select(c) => select(c),
+        Command::Select(c) => {
+            let m = matches.subcommand_matches("select");
+            select(c, &samples(m, "signal"), &samples(m, "background"))
+        }
         Command::Window(c) => window(c),
-        Command::Plot(c) => plot(c),
+        Command::Plot(c) => {
+            let m = matches.subcommand_matches("plot");
+            plot(c, &samples(m, "signal"), &samples(m, "background"))
+        }
         Command::Model(c) => model(c),
     }
 }
@@ -333,29 +379,95 @@ fn write_text(path: &str, text: &str) -> Result<()> {
 
 fn observe(c: ObserveCmd) -> Result<()> {
     let options = c.observe.options()?;
+    // The events [first, end) of all inputs together that this run observes.
+    let (first, end) = match c.chunk {
+        None => (0, c.max_events.unwrap_or(u64::MAX)),
+        Some((i, n)) => {
+            let mut total = 0u64;
+            for path in &c.inputs {
+                total += source::count_events(path)?;
+            }
+            let selected = c.max_events.map_or(total, |m| total.min(m));
+            quirk_merge::io::input::chunk_range(i, n, selected)
+        }
+    };
     let mut observer = Observer::new(options);
     let mut inputs = EventInputs::new();
     let mut row = Observables::default();
     let mut writer = ObservablesWriter::new(Output::create(&c.output, false)?, &c.output);
+    let mut position = 0u64;
     let mut n = 0u64;
     'files: for path in &c.inputs {
+        if position >= end {
+            break;
+        }
         let mut source = EventSource::open(path)?;
-        while let Some(meta) = source.read(&mut inputs, &options)? {
+        while position < end {
+            let Some(meta) = source.read(&mut inputs, &options)? else {
+                break;
+            };
+            position += 1;
+            if position <= first {
+                continue;
+            }
             observer.compute(&inputs, &mut row);
             row.event = meta.number;
             row.weight = meta.weight;
             row.cross_section_pb = c.xsec.unwrap_or(meta.cross_section_pb);
             writer.write(&row)?;
             n += 1;
-            if c.max_events.is_some_and(|m| n >= m) {
+            if position >= end {
                 break 'files;
             }
         }
     }
     writer.finish()?.commit()?;
-    if c.output != "-" {
+    if let Some((i, k)) = c.chunk {
+        eprintln!(
+            "quirk-observe: chunk {i}/{k}: events {}..{} of the inputs, {n} observed -> {}",
+            first + 1,
+            first + n,
+            c.output
+        );
+        if n != end - first {
+            return Err(Error::Usage(format!(
+                "chunk {i}/{k}: expected {} events, the inputs gave {n} (did a file change since it was counted?)",
+                end - first
+            )));
+        }
+    } else if c.output != "-" {
         eprintln!("quirk-observe: {n} events -> {}", c.output);
     }
+    Ok(())
+}
+
+/// Concatenate observables CSVs: one header, the rows of every input in order,
+/// each row checked and written back in the canonical form (for files written
+/// by `observe` the bytes are unchanged, so joining chunks gives the single run).
+fn join(c: JoinCmd) -> Result<()> {
+    let mut writer = ObservablesWriter::new(Output::create(&c.output, false)?, &c.output);
+    let mut row = Observables::default();
+    let mut total = 0u64;
+    let mut per_file = Vec::with_capacity(c.inputs.len());
+    for path in &c.inputs {
+        let input = quirk_merge::io::input::open(path)?;
+        let mut reader = ObservablesReader::new(input.reader, path)?;
+        let mut rows = 0u64;
+        while reader.read(&mut row)? {
+            writer.write(&row)?;
+            rows += 1;
+        }
+        per_file.push(rows);
+        total += rows;
+    }
+    writer.finish()?.commit()?;
+    let parts: Vec<String> = per_file.iter().map(|r| r.to_string()).collect();
+    eprintln!(
+        "quirk-observe: joined {} files ({} rows) -> {total} rows in {}",
+        c.inputs.len(),
+        parts.join(" + "),
+        c.output
+    );
     Ok(())
 }
 
@@ -450,26 +562,26 @@ fn aligned<T: Clone>(values: &[T], k: usize, n: usize, what: &str) -> Result<Opt
 }
 
 fn specs(
-    paths: &[String],
+    samples: &[Vec<String>],
     labels: &[String],
     xsecs: &[f64],
     what: &str,
 ) -> Result<Vec<SampleSpec>> {
-    if labels.len() > paths.len() {
+    if labels.len() > samples.len() {
         return Err(Error::Usage(format!("more labels than {what} samples")));
     }
-    if !xsecs.is_empty() && xsecs.len() != paths.len() {
+    if !xsecs.is_empty() && xsecs.len() != samples.len() {
         return Err(Error::Usage(format!(
             "{} cross sections for {} {what} samples: give one per sample, in order",
             xsecs.len(),
-            paths.len()
+            samples.len()
         )));
     }
-    Ok(paths
+    Ok(samples
         .iter()
         .enumerate()
-        .map(|(k, p)| {
-            let mut s = SampleSpec::new(p);
+        .map(|(k, files)| {
+            let mut s = SampleSpec::of_files(files);
             if let Some(l) = labels.get(k) {
                 s.label = l.clone();
             }
@@ -479,7 +591,7 @@ fn specs(
         .collect())
 }
 
-fn select(c: SelectCmd) -> Result<()> {
+fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
     let config = SelectConfig {
         observe: c.observe.options()?,
         preselection: c.presel.preselection(),
@@ -487,9 +599,9 @@ fn select(c: SelectCmd) -> Result<()> {
         efficiencies: c.eff_b.clone(),
         window_fraction: c.fraction,
     };
-    let n = c.signal.len();
+    let n = signal.len();
     let mut signals = Vec::new();
-    for (k, sample) in specs(&c.signal, &c.label, &c.signal_xsec, "signal")?
+    for (k, sample) in specs(signal, &c.label, &c.signal_xsec, "signal")?
         .into_iter()
         .enumerate()
     {
@@ -500,7 +612,7 @@ fn select(c: SelectCmd) -> Result<()> {
         });
     }
     let backgrounds = specs(
-        &c.background,
+        background,
         &c.background_label,
         &c.background_xsec,
         "background",
@@ -523,7 +635,7 @@ fn window(c: WindowCmd) -> Result<()> {
         window_fraction: c.fraction,
         ..SelectConfig::default()
     };
-    let sample = analysis::read_signal(&SampleSpec::new(&c.signal), &config, false)?;
+    let sample = analysis::read_signal(&SampleSpec::of_files(&c.signal), &config, false)?;
     let w = analysis::signal_window(&sample, c.mass, c.fraction)?;
     eprintln!(
         "quirk-observe: {} preselected of {} events; {}% below {} GeV",
@@ -535,7 +647,7 @@ fn window(c: WindowCmd) -> Result<()> {
     write_text("-", &format!("{}:{}\n", w.lo, w.hi))
 }
 
-fn plot(c: PlotCmd) -> Result<()> {
+fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
     let cuts = match (c.cuts, c.window) {
         (CutsArg::None, _) => PlotCuts::None,
         (CutsArg::Preselection, _) => PlotCuts::Preselection,
@@ -550,9 +662,9 @@ fn plot(c: PlotCmd) -> Result<()> {
         cuts,
         bins: c.bins.max(1),
     };
-    let signals = specs(&c.signal, &c.label, &[], "signal")?;
+    let signals = specs(signal, &c.label, &[], "signal")?;
     let backgrounds = specs(
-        &c.background,
+        background,
         &c.background_label,
         &c.background_xsec,
         "background",

@@ -14,25 +14,54 @@ use super::selection::{
 use super::source::SampleReader;
 use crate::error::{Error, Result};
 
-/// One input sample: a file, its label, and optionally its cross section.
+/// One input sample: its files (read one after the other as one sample, e.g.
+/// the per-chunk outputs of a `--chunk` run), its label, and optionally its
+/// cross section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampleSpec {
-    /// File name (an event file or an observables CSV).
-    pub path: String,
+    /// File names (event files or observables CSVs), in order; at least one.
+    pub paths: Vec<String>,
     /// Label in tables and legends.
     pub label: String,
-    /// Cross section in pb; `None`: read it from the file.
+    /// Cross section in pb; `None`: read it from the files.
     pub cross_section_pb: Option<f64>,
 }
 
 impl SampleSpec {
-    /// A sample labelled by its file stem.
+    /// A one-file sample labelled by its file stem.
     pub fn new(path: &str) -> SampleSpec {
+        SampleSpec::of_files(&[path.to_string()])
+    }
+
+    /// A sample made of several files, labelled by what their stems share
+    /// (`sig_chunk_1.csv`, `sig_chunk_2.csv`: `sig_chunk`), else the first stem.
+    pub fn of_files(paths: &[String]) -> SampleSpec {
+        let stems: Vec<String> = paths.iter().map(|p| default_label(p)).collect();
+        let mut label = stems.first().cloned().unwrap_or_default();
+        if stems.len() > 1 {
+            let first = stems[0].as_bytes();
+            let common = stems[1..].iter().fold(first.len(), |n, s| {
+                first[..n]
+                    .iter()
+                    .zip(s.as_bytes())
+                    .take_while(|(a, b)| a == b)
+                    .count()
+            });
+            let shared = stems[0][..common].trim_end_matches(['_', '-', '.', ' ']);
+            if !shared.is_empty() && shared.is_char_boundary(shared.len()) {
+                label = shared.to_string();
+            }
+        }
         SampleSpec {
-            path: path.into(),
-            label: default_label(path),
+            paths: paths.to_vec(),
+            label,
             cross_section_pb: None,
         }
+    }
+
+    /// The files for messages: `a.csv`, or `a.csv + b.csv + ...`.
+    pub fn name(&self) -> String {
+        self.paths.join(" + ")
     }
 }
 
@@ -84,34 +113,48 @@ impl Default for SelectConfig {
     }
 }
 
-/// Read every event of a sample, calling `f` on each; returns the totals with
-/// the cross section resolved (the spec's, else the file's), an error when none is known
-/// and `need_xsec`.
+/// Read every event of a sample (its files in order), calling `f` on each;
+/// returns the totals with the cross section resolved (the spec's, else the
+/// last one the files give), an error when none is known and `need_xsec`.
+/// Counts are summed over the files before anything is normalised, so a
+/// sample split into chunks gives the totals of the whole.
 fn read_sample(
     spec: &SampleSpec,
     observe: ObserveOptions,
     need_xsec: bool,
     mut f: impl FnMut(&Observables),
 ) -> Result<SampleTotals> {
-    let mut reader = SampleReader::open(&spec.path, observe)?;
+    if spec.paths.is_empty() {
+        return Err(Error::Usage(format!("sample {}: no files", spec.label)));
+    }
     let mut totals = SampleTotals::new(&spec.label);
     let mut o = Observables::default();
-    while reader.read(&mut o)? {
-        totals.add(&o);
-        f(&o);
+    // As for one file, the last value known wins: for the chunks of one run this is the value
+    // of the run's last event (HepMC writers give a running estimate event by event).
+    let mut file_xsec = f64::NAN;
+    for path in &spec.paths {
+        let mut reader = SampleReader::open(path, observe)?;
+        while reader.read(&mut o)? {
+            totals.add(&o);
+            f(&o);
+        }
+        if reader.cross_section_pb().is_finite() {
+            file_xsec = reader.cross_section_pb();
+        }
     }
-    totals.cross_section_pb = spec.cross_section_pb.unwrap_or(reader.cross_section_pb());
+    totals.cross_section_pb = spec.cross_section_pb.unwrap_or(file_xsec);
     if need_xsec {
         if !(totals.cross_section_pb.is_finite() && totals.cross_section_pb >= 0.0) {
             return Err(Error::Usage(format!(
                 "{}: no cross section in the file; give it (in pb) with --signal-xsec / --background-xsec",
-                spec.path
+                spec.name()
             )));
         }
         if totals.sum_weights.is_nan() || totals.sum_weights <= 0.0 {
             return Err(Error::Usage(format!(
                 "{}: the sample has no events (or a non-positive sum of weights: {})",
-                spec.path, totals.sum_weights
+                spec.name(),
+                totals.sum_weights
             )));
         }
     }
@@ -171,7 +214,7 @@ pub fn yield_table(
             (None, None) => {
                 return Err(Error::Usage(format!(
                 "{}: give the quirk mass (--mass) for the 68% rule, or the window (--window LO:HI)",
-                spec.sample.path
+                spec.sample.name()
             )))
             }
         };

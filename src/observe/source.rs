@@ -277,6 +277,44 @@ impl EventSource {
     }
 }
 
+/// The number of events of an event input, for `--chunk`: a scan of the
+/// event-start lines for LHE and HepMC ([`input::count_events`]), a full read
+/// for the other kinds. Standard input is refused (it cannot be read twice).
+pub fn count_events(path: &str) -> Result<u64> {
+    if path == "-" {
+        return Err(Error::Usage(
+            "--chunk needs the number of events before reading: give files, not standard input (-)"
+                .into(),
+        ));
+    }
+    let (inner, _) = open_inner(path)?;
+    let mut n = 0u64;
+    match inner {
+        Inner::Truth(..) => {
+            drop(inner);
+            return input::count_events(path);
+        }
+        Inner::Particles(mut reader) => {
+            let options = ObserveOptions::default();
+            let mut inputs = EventInputs::new();
+            while reader.read_event(&mut inputs, &options)?.is_some() {
+                n += 1;
+            }
+        }
+        Inner::Reco(mut reader, _, mut event) => {
+            while reader.read_event(&mut event)? {
+                n += 1;
+            }
+        }
+        Inner::Observables(_) => {
+            return Err(Error::Usage(format!(
+                "{path}: this is an observables CSV; give the event file it was made from"
+            )))
+        }
+    }
+    Ok(n)
+}
+
 /// The per-event observables of one sample, from an event input (computed)
 /// or from an observables CSV (read back).
 pub struct SampleReader {
