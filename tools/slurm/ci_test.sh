@@ -34,7 +34,7 @@ elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.1f", b - a }'; }
 # ---- What the test needs --------------------------------------------------------
 bin_dir=$(cd "$bin_dir" 2>/dev/null && pwd) ||
   fail "binary directory ${QUIRK_BIN_DIR:-target/release} not found (run cargo build --release --bins first)"
-for b in quirk-merge quirk-convert; do
+for b in quirk-merge quirk-convert quirk-observe; do
   [ -x "$bin_dir/$b" ] || fail "$bin_dir/$b missing (run cargo build --release --bins first)"
 done
 for f in "$production" "$jets"; do
@@ -230,7 +230,7 @@ submit_and_wait() {
   t_submit=$(date +%s.%N)
   submit_out=$(bash tools/slurm/submit_scan.sh "$points" --chunks "$chunks" --outdir "$tmp/out" \
     --partition ci --time 00:10:00 --mem 500M --join-time 00:10:00 --join-mem 500M \
-    --bin-dir "$bin_dir" "$@" -- "${merge_flags[@]}") || fail "submit_scan.sh failed: $submit_out"
+    --bin-dir "$bin_dir" --observe "$@" -- "${merge_flags[@]}") || fail "submit_scan.sh failed: $submit_out"
   echo "$submit_out"
   read -r array_id join_id < <(tail -n 1 "$tmp/out/jobs.txt")
   job_ids="$array_id $join_id"
@@ -280,6 +280,12 @@ check_point() {
   [ "$single_line" = "quirk-merge: events: $n_in in, $n_out out, $n_skip skipped" ] ||
     fail "$name: summed chunk summaries ($n_in in, $n_out out, $n_skip skipped) differ from the single run ($single_line)"
   grep -q ': ok$' "$summary" || fail "$name: summary.txt check line not ok: $(tail -n 1 "$summary")"
+  ! grep -q 'MISMATCH' "$summary" || fail "$name: summary.txt: $(grep MISMATCH "$summary")"
+  # The joined observables are those of the single run, byte for byte.
+  "$bin_dir/quirk-observe" observe "$tmp/single/$name.hepmc2" -o "$tmp/single/$name.obs.csv" 2>/dev/null </dev/null ||
+    fail "$name: quirk-observe of the single run failed"
+  cmp "$tmp/single/$name.obs.csv" "$tmp/out/$name/observables.csv" ||
+    fail "$name: observables.csv joined from $chunks chunks differs from quirk-observe of the single run"
   for ((c = 1; c <= chunks; c++)); do
     want=$(((c * events) / chunks - ((c - 1) * events) / chunks))
     grep -q "^  chunk $c: $want in," "$summary" || fail "$name: chunk $c did not get $want events (summary.txt)"
@@ -289,7 +295,7 @@ check_point() {
     [ "$(sed -n 's/^events: *//p' <<<"$info")" = "$(sed -n "s/^  chunk $c: [0-9]* in, \([0-9]*\) out.*/\1/p" "$summary")" ] ||
       fail "$name: chunk_$c.hepmc2 does not hold the events its summary says: $info"
   done
-  say "$name: joined file ($(wc -c <"$merged") bytes, $n_out events out, $n_skip skipped) identical to the single run; summary sums ok"
+  say "$name: joined file ($(wc -c <"$merged") bytes, $n_out events out, $n_skip skipped) and observables.csv identical to the single run; summary sums ok"
 }
 
 submit_and_wait
@@ -309,7 +315,7 @@ cat "$tmp/out/scan_summary.txt"
 
 # ---- The README's recovery: lose one chunk, find it with --status, rerun it -------
 lost=$tmp/out/m1000_e0.2
-rm -f "$lost/chunk_2.hepmc2" "$lost/chunk_2.rc" "$lost/chunk_2.summary" "$lost/merged.hepmc2"
+rm -f "$lost/chunk_2.hepmc2" "$lost/chunk_2.rc" "$lost/chunk_2.summary" "$lost/chunk_2.obs.csv" "$lost/merged.hepmc2"
 status=$(bash tools/slurm/submit_scan.sh "$points" --outdir "$tmp/out" --bin-dir "$bin_dir" --status)
 grep -q -- '--array 1$' <<<"$status" || fail "--status does not name array index 1 for the lost chunk: $status"
 # (with 2 CPUs, so quirk-merge runs --threads 2: the bytes must not change)

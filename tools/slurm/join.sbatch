@@ -11,6 +11,8 @@
 #   OUTDIR/<name>/merged.hepmc2   quirk-convert chunk_1.hepmc2 ... chunk_N.hepmc2 (in order)
 #   OUTDIR/<name>/summary.txt     events in / out / skipped (with reasons) summed over the chunks
 #   OUTDIR/<name>/join.log        quirk-convert's standard error
+#   OUTDIR/<name>/observables.csv quirk-observe join of chunk_1.obs.csv ... (when
+#                                 OUTDIR/scan.args says observe=1), one row per event out
 # and for the scan OUTDIR/scan_summary.txt (one line a point) and OUTDIR/join.rc.
 # A point with a missing or failed chunk is reported with the array index to
 # rerun, and the job exits 1; the other points are still joined.
@@ -71,6 +73,8 @@ sum_summaries() {
     }' "$@"
 }
 
+observe=0
+grep -qx 'observe=1' "$outdir/scan.args" 2>/dev/null && observe=1
 point_index=0
 failed=0
 scan_summary=$outdir/scan_summary.txt
@@ -81,7 +85,8 @@ while read -r name production jets efrac seed; do
   missing=()
   for ((c = 1; c <= chunks; c++)); do
     rc=$(cat "$dir/chunk_$c.rc" 2>/dev/null || echo none)
-    if [ "$rc" != 0 ] || [ ! -f "$dir/chunk_$c.hepmc2" ]; then
+    if [ "$rc" != 0 ] || [ ! -f "$dir/chunk_$c.hepmc2" ] ||
+      { [ "$observe" = 1 ] && [ ! -f "$dir/chunk_$c.obs.csv" ]; }; then
       missing+=("chunk $c (exit code: $rc; array index $((point_index * chunks + c - 1)))")
     fi
   done
@@ -90,14 +95,26 @@ while read -r name production jets efrac seed; do
     printf '  %s\n' "${missing[@]}" >&2
     status=incomplete
     # An earlier join of this point no longer matches its chunks.
-    rm -f "$dir/merged.hepmc2" "$dir/summary.txt"
+    rm -f "$dir/merged.hepmc2" "$dir/summary.txt" "$dir/observables.csv"
   else
     inputs=()
     summaries=()
+    observed=()
     for ((c = 1; c <= chunks; c++)); do
       inputs+=("$dir/chunk_$c.hepmc2")
       summaries+=("$dir/chunk_$c.summary")
+      observed+=("$dir/chunk_$c.obs.csv")
     done
+    rows=""
+    if [ "$observe" = 1 ]; then
+      if "$bin_dir/quirk-observe" join "${observed[@]}" -o "$dir/observables.csv" 2>"$dir/observe_join.log" </dev/null; then
+        rows=$(sed -n 's/.* -> \([0-9]*\) rows in .*/\1/p' "$dir/observe_join.log")
+      else
+        echo "join: quirk-observe join failed for point $name:" >&2
+        cat "$dir/observe_join.log" >&2
+        rows=failed
+      fi
+    fi
     if ! "$bin_dir/quirk-convert" "${inputs[@]}" "$dir/merged.hepmc2" 2>"$dir/join.log" </dev/null; then
       echo "join: quirk-convert failed for point $name:" >&2
       cat "$dir/join.log" >&2
@@ -117,6 +134,14 @@ while read -r name production jets efrac seed; do
         echo "chunks: $chunks"
         echo "$sums"
         echo "joined: $dir/merged.hepmc2 ($(cat "$dir/join.log"))"
+        if [ "$observe" = 1 ]; then
+          echo "observables: $dir/observables.csv (${rows:-?} rows)"
+          if [ "$rows" = "$events_out" ]; then
+            echo "check: rows of observables.csv ($rows) == events out summed over the chunks: ok"
+          else
+            echo "check: rows of observables.csv (${rows:-?}) != events out summed over the chunks ($events_out): MISMATCH"
+          fi
+        fi
         if [ "$written" = "$events_out" ]; then
           echo "check: events in the joined file ($written) == events out summed over the chunks: ok"
         else
@@ -125,6 +150,7 @@ while read -r name production jets efrac seed; do
       } >"$dir/summary.txt.part"
       mv "$dir/summary.txt.part" "$dir/summary.txt"
       [ "$written" = "$events_out" ] || status=count-mismatch
+      [ "$observe" = 0 ] || [ "$rows" = "$events_out" ] || status=count-mismatch
       read -r _ _ n_in <<<"$(grep '^events in:' <<<"$sums")"
       read -r _ _ n_skip <<<"$(grep '^events skipped:' <<<"$sums")"
       printf '%-24s %10s %10s %10s  %s\n' "$name" "$n_in" "$events_out" "$n_skip" "$status" >>"$scan_summary.part"

@@ -9,7 +9,10 @@
 #              paths are relative to the directory of POINTS_FILE).
 # CHUNKS       chunks per point (N of --chunk I/N).
 # OUTDIR       writes OUTDIR/<name>/chunk_<I>.hepmc2, chunk_<I>.summary (quirk-merge's
-#              summary from standard error) and chunk_<I>.rc (its exit code).
+#              summary from standard error) and chunk_<I>.rc (its exit code); when
+#              OUTDIR/scan.args says observe=1 (submit_scan.sh --observe), also
+#              chunk_<I>.obs.csv (quirk-observe observe of the chunk) and its log
+#              chunk_<I>.obs.log, and chunk_<I>.rc is then the first failing exit code.
 # BIN_DIR      directory holding quirk-merge (on a file system the nodes see).
 # The remaining arguments go to every quirk-merge call (e.g. --recycle-jets -n 100000);
 # with --cpus-per-task above 1, --threads follows it unless given here.
@@ -87,7 +90,16 @@ set +e
 "${command[@]}" 2>"$summary"
 rc=$?
 set -e
-echo "$rc" >"$rc_file"
 echo "scan: quirk-merge exit code $rc after $(($(date +%s) - start)) s; summary in $summary:"
 cat "$summary"
+if [ "$rc" = 0 ] && grep -qx 'observe=1' "$outdir/scan.args" 2>/dev/null; then
+  obs=$dir/chunk_$chunk.obs.csv
+  start=$(date +%s)
+  set +e
+  "$bin_dir/quirk-observe" observe "$out" -o "$obs" 2>"$dir/chunk_$chunk.obs.log"
+  rc=$?
+  set -e
+  echo "scan: quirk-observe exit code $rc after $(($(date +%s) - start)) s: $(cat "$dir/chunk_$chunk.obs.log")"
+fi
+echo "$rc" >"$rc_file"
 exit "$rc"

@@ -23,6 +23,7 @@ cpus=1               # CPUs of one chunk task; quirk-merge then runs that many -
 join_time=01:00:00   # wall time of the join job (all points, one after the other)
 join_mem=1G
 max_running=""       # e.g. 50: at most 50 tasks at once (sbatch --array=...%50)
+observe=0            # 1 (--observe): each task also writes the chunk's observables CSV
 # -----------------------------------------------------------------------------
 
 usage() {
@@ -44,6 +45,8 @@ options (defaults in brackets):
   --join-time T       time limit of the join job [$join_time]
   --join-mem M        memory of the join job [$join_mem]
   --max-running K     run at most K array tasks at once
+  --observe           each task also runs 'quirk-observe observe' on its chunk
+                      (chunk_<I>.obs.csv); the join writes OUTDIR/<point>/observables.csv
   --sbatch-arg ARG    pass ARG to both sbatch calls (repeat as needed), e.g. --sbatch-arg=--qos=short
   --bin-dir DIR       where quirk-merge and quirk-convert are [\$QUIRK_BIN_DIR, else the
                       repository's target/release, else PATH]
@@ -66,7 +69,7 @@ bin_dir=${QUIRK_BIN_DIR:-}
 only_array="" join_only=0 status_only=0 dry_run=0
 sbatch_extra=()
 merge_flags=()
-chunks_given=0 flags_given=0
+chunks_given=0 flags_given=0 observe_given=0
 while [ "$#" -gt 0 ]; do
   case $1 in
     --chunks) chunks=${2:?}; chunks_given=1; shift ;;
@@ -79,6 +82,7 @@ while [ "$#" -gt 0 ]; do
     --join-time) join_time=${2:?}; shift ;;
     --join-mem) join_mem=${2:?}; shift ;;
     --max-running) max_running=${2:?}; shift ;;
+    --observe) observe=1; observe_given=1 ;;
     --sbatch-arg) sbatch_extra+=("${2:?}"); shift ;;
     --sbatch-arg=*) sbatch_extra+=("${1#--sbatch-arg=}") ;;
     --bin-dir) bin_dir=${2:?}; shift ;;
@@ -117,7 +121,7 @@ if [ -z "$bin_dir" ]; then
 fi
 abs_bin_dir=$(cd "$bin_dir" 2>/dev/null && pwd) || die "binary directory '$bin_dir' not found"
 bin_dir=$abs_bin_dir
-for b in quirk-merge quirk-convert; do
+for b in quirk-merge quirk-convert quirk-observe; do
   [ -x "$bin_dir/$b" ] || die "$bin_dir/$b is missing or not executable"
 done
 
@@ -162,13 +166,15 @@ else
 fi
 # The jobs read this copy, so editing POINTS_FILE later cannot change a running scan;
 # the array index <-> (point, chunk) mapping depends on it, so a rerun must match.
-# scan.args: "chunks=N", then one "flag=..." line per quirk-merge flag. A later call
+# scan.args: "chunks=N", "observe=0|1" (read by scan.sbatch and join.sbatch too), then
+# one "flag=..." line per quirk-merge flag. A later call
 # on the same OUTDIR (--array, --join-only, --status) inherits what it leaves out.
 if [ -f "$outdir/scan.args" ]; then
   recorded_flags=()
   while IFS= read -r entry; do
     case $entry in
       chunks=*) [ "$chunks_given" = 1 ] || chunks=${entry#chunks=} ;;
+      observe=*) [ "$observe_given" = 1 ] || observe=${entry#observe=} ;;
       flag=*) recorded_flags+=("${entry#flag=}") ;;
     esac
   done <"$outdir/scan.args"
@@ -176,6 +182,7 @@ if [ -f "$outdir/scan.args" ]; then
 fi
 scan_args=$(
   echo "chunks=$chunks"
+  echo "observe=$observe"
   for f in ${merge_flags[@]+"${merge_flags[@]}"}; do echo "flag=$f"; done
 )
 if [ -f "$outdir/points.txt" ]; then
@@ -254,7 +261,7 @@ join_id=$(run_sbatch "${common[@]}" ${dependency[@]+"${dependency[@]}"} --job-na
   --time="$join_time" --mem="$join_mem" --output="$outdir/logs/join_%j.log" \
   "$here/join.sbatch" "$points" "$chunks" "$outdir" "$bin_dir")
 echo "submitted join job $join_id${dependency[*]+ (runs when every task of $array_id has succeeded)}"
-echo "outputs: $outdir/<point>/merged.hepmc2 and summary.txt; logs: $outdir/logs/"
+echo "outputs: $outdir/<point>/merged.hepmc2$([ "$observe" = 1 ] && echo ", observables.csv") and summary.txt; logs: $outdir/logs/"
 if [ "$dry_run" = 0 ]; then
   echo "${array_id:-} $join_id" >>"$outdir/jobs.txt"
 fi
