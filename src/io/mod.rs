@@ -11,6 +11,7 @@
 //! content, and returns an [`AnyReader`]; [`create_writer`] makes an
 //! [`AnyWriter`] writing to a file that is renamed into place only on success.
 
+pub mod decimal;
 pub mod delphes;
 pub mod float;
 pub mod gzblocks;
@@ -20,6 +21,7 @@ pub mod input;
 pub mod jsonl;
 pub mod lhe;
 pub mod output;
+pub mod pow10_table;
 pub mod text;
 
 pub use float::FloatStyle;

@@ -257,7 +257,7 @@ pub fn parse_i32(tok: &[u8]) -> Option<i32> {
 /// Parse a float strictly (the whole token; C/C++ syntax, `nan` and `inf` accepted).
 #[inline]
 pub fn parse_f64(tok: &[u8]) -> Option<f64> {
-    fast_float2::parse::<f64, _>(tok).ok()
+    super::decimal::parse(tok)
 }
 
 /// Parse a Fortran-style float: `D`/`d` exponents and exponents without a

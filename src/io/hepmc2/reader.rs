@@ -725,8 +725,8 @@ impl<'a> Cursor<'a> {
             self.i = start + 1;
             return Ok(0.0);
         }
-        match fast_float2::parse_partial::<f64, _>(rest) {
-            Ok((v, n)) if self.at_separator(start + n) => {
+        match crate::io::decimal::parse_partial(rest) {
+            Some((v, n)) if self.at_separator(start + n) => {
                 self.i = start + n;
                 Ok(v)
             }

@@ -1270,7 +1270,7 @@ impl Cursor<'_> {
     #[inline]
     fn float(&mut self) -> Option<f64> {
         self.skip_space();
-        let (value, n) = fast_float2::parse_partial::<f64, _>(&self.s[self.i..]).ok()?;
+        let (value, n) = crate::io::decimal::parse_partial(&self.s[self.i..])?;
         if n == 0 || !self.ends_token(self.i + n) {
             return None;
         }

@@ -1463,7 +1463,7 @@ impl<'a> NumFields<'a> {
     #[inline]
     fn f64(&mut self, what: &str) -> std::result::Result<f64, String> {
         let tok = self.token(what)?;
-        if let Ok((v, n)) = fast_float2::parse_partial::<f64, _>(tok) {
+        if let Some((v, n)) = crate::io::decimal::parse_partial(tok) {
             if n == tok.len() {
                 return Ok(v);
             }
@@ -1572,7 +1572,7 @@ fn lex_fortran(tok: &[u8]) -> Option<(f64, usize)> {
         buf[n..n + exponent.len()].copy_from_slice(exponent);
         n += exponent.len();
     }
-    fast_float2::parse::<f64, _>(&buf[..n]).ok().map(|v| (v, i))
+    crate::io::decimal::parse(&buf[..n]).map(|v| (v, i))
 }
 
 /// The `id` attribute of a `<wgt>` tag; `id='..'` first is the fast path.
@@ -1590,7 +1590,7 @@ fn wgt_id(attrs: &[u8]) -> Option<&[u8]> {
 
 /// One number, whole token, with Fortran leniency.
 fn lenient_f64(tok: &[u8]) -> Option<f64> {
-    if let Ok(v) = fast_float2::parse::<f64, _>(tok) {
+    if let Some(v) = crate::io::decimal::parse(tok) {
         return Some(v);
     }
     match lex_fortran(tok) {
