@@ -254,6 +254,23 @@ pub fn parse_i32(tok: &[u8]) -> Option<i32> {
     parse_i64(tok).and_then(|v| i32::try_from(v).ok())
 }
 
+/// `s` without its leading bytes <= b' ' (blanks and control bytes), eight
+/// at a time: the padding of fixed-width columns (LHE) costs one step.
+#[inline(always)]
+pub fn skip_blanks(mut s: &[u8]) -> &[u8] {
+    while let Some(chunk) = s.get(..8) {
+        let v = u64::from_le_bytes(chunk.try_into().unwrap());
+        // the high bit of each byte >= 0x21, exactly (no carries between bytes)
+        let m = (((v & 0x7F7F_7F7F_7F7F_7F7F) + 0x5F5F_5F5F_5F5F_5F5F) | v) & 0x8080_8080_8080_8080;
+        if m != 0 {
+            return &s[(m.trailing_zeros() / 8) as usize..];
+        }
+        s = &s[8..];
+    }
+    let n = s.iter().take_while(|&&b| b <= b' ').count();
+    &s[n..]
+}
+
 /// Parse a float strictly (the whole token; C/C++ syntax, `nan` and `inf` accepted).
 #[inline]
 pub fn parse_f64(tok: &[u8]) -> Option<f64> {
@@ -440,5 +457,30 @@ mod tests {
     fn tokens() {
         let f: Vec<&[u8]> = Fields::new(b"  P 1\t2  3 ").collect();
         assert_eq!(f, vec![&b"P"[..], b"1", b"2", b"3"]);
+    }
+}
+
+#[cfg(test)]
+mod blank_tests {
+    use super::skip_blanks;
+
+    #[test]
+    fn skip_blanks_agrees_with_the_byte_loop() {
+        let bytes: Vec<u8> = (0u8..=255).collect();
+        for lead in 0..20 {
+            for &b in &bytes {
+                for tail in [&b""[..], b"x", b"12345678901"] {
+                    let mut s = vec![b' '; lead];
+                    if lead > 2 {
+                        s[1] = b'\t';
+                        s[2] = 0;
+                    }
+                    s.push(b);
+                    s.extend_from_slice(tail);
+                    let want = s.iter().take_while(|&&c| c <= b' ').count();
+                    assert_eq!(skip_blanks(&s).len(), s.len() - want, "{lead} {b}");
+                }
+            }
+        }
     }
 }

@@ -1407,8 +1407,7 @@ impl<'a> NumFields<'a> {
 
     #[inline]
     fn skip_space(&mut self) {
-        let n = self.rest.iter().take_while(|&&b| b <= b' ').count();
-        self.rest = &self.rest[n..];
+        self.rest = crate::io::text::skip_blanks(self.rest);
     }
 
     #[inline]
@@ -1462,6 +1461,16 @@ impl<'a> NumFields<'a> {
 
     #[inline]
     fn f64(&mut self, what: &str) -> std::result::Result<f64, String> {
+        if self.pending.is_empty() {
+            // the usual case: a number ending at a blank or the end of the line
+            self.skip_space();
+            if let Some((v, n)) = crate::io::decimal::parse_partial(self.rest) {
+                if self.rest.get(n).is_none_or(|&b| b <= b' ') {
+                    self.rest = &self.rest[n..];
+                    return Ok(v);
+                }
+            }
+        }
         let tok = self.token(what)?;
         if let Some((v, n)) = crate::io::decimal::parse_partial(tok) {
             if n == tok.len() {
@@ -1481,6 +1490,26 @@ impl<'a> NumFields<'a> {
 
     #[inline]
     fn int(&mut self, what: &str) -> std::result::Result<i64, String> {
+        if self.pending.is_empty() {
+            // the usual case: up to 18 digits ending at a blank or the end of the line
+            self.skip_space();
+            let r = self.rest;
+            let sign = usize::from(matches!(r.first(), Some(b'+' | b'-')));
+            let mut v: i64 = 0;
+            let mut i = sign;
+            while let Some(&b) = r.get(i) {
+                let d = b.wrapping_sub(b'0');
+                if d > 9 || i - sign >= 18 {
+                    break;
+                }
+                v = v * 10 + d as i64;
+                i += 1;
+            }
+            if i > sign && r.get(i).is_none_or(|&b| b <= b' ') {
+                self.rest = &r[i..];
+                return Ok(if r[0] == b'-' { -v } else { v });
+            }
+        }
         let tok = self.token(what)?;
         if let Some(v) = parse_i64(tok) {
             return Ok(v);
