@@ -565,6 +565,16 @@ impl State {
                     ))
                 }
             }
+            // The usual form, `<wgt id='ID'> VALUE </wgt>`, in one pass.
+            if let Some((id, value, used)) = simple_wgt(r) {
+                let slot = self.slot_for_id(id, run, &mut event.weights);
+                if let Some(w) = event.weights.get_mut(slot) {
+                    *w = value;
+                }
+                extra.weight_layout.rwgt.push(slot as u32);
+                i += used;
+                continue;
+            }
             if is_tag(r, b"/rwgt") {
                 let end = tag_end(r).ok_or("the </rwgt> tag is not closed")?;
                 return Ok(Some(i + end + 1));
@@ -1602,6 +1612,26 @@ fn lex_fortran(tok: &[u8]) -> Option<(f64, usize)> {
         n += exponent.len();
     }
     crate::io::decimal::parse(&buf[..n]).map(|v| (v, i))
+}
+
+/// `<wgt id='ID'> VALUE </wgt>` (or `id="ID"`) at the start of `r`, ID
+/// without `&` (no entities to expand) and VALUE a plain number: the id, the
+/// value and the bytes taken. Anything else is left to the general code.
+#[inline]
+fn simple_wgt(r: &[u8]) -> Option<(&[u8], f64, usize)> {
+    let rest = r.strip_prefix(b"<wgt id=")?;
+    let q = *rest.first().filter(|&&q| q == b'\'' || q == b'"')?;
+    let close = memchr::memchr(q, &rest[1..])?;
+    let id = &rest[1..1 + close];
+    if id.contains(&b'&') {
+        return None;
+    }
+    let after = rest.get(2 + close..)?.strip_prefix(b">")?;
+    let body = crate::io::text::skip_blanks(after);
+    let (value, n) = crate::io::decimal::parse_partial(body)?;
+    let tail = crate::io::text::skip_blanks(&body[n..]);
+    let tail = tail.strip_prefix(b"</wgt>")?;
+    Some((id, value, r.len() - tail.len()))
 }
 
 /// The `id` attribute of a `<wgt>` tag; `id='..'` first is the fast path.
