@@ -6,7 +6,8 @@
 #
 #   tools/bench.sh                     inputs of >= 200 MB each, best of 3
 #   tools/bench.sh --size-mb 50        smaller inputs
-#   tools/bench.sh --quick             CI: 2 MB inputs, every tool once, checks only (no timings)
+#   tools/bench.sh --quick             CI: 2 MB inputs, every tool once, checks only (no timings),
+#                                      then --threads 2 against --threads 1, byte for byte
 #
 # Other options go to the bench program (tools/bench/src/main.rs):
 #   --repeats N --workdir DIR --only hepmc2,hepmc3,lhe --no-python
@@ -84,4 +85,31 @@ else
 fi
 
 # later options win: the user's --workdir overrides the default
-exec "$bin" "${extra[@]}" "$@"
+if [ "$quick" = 0 ]; then
+  exec "$bin" "${extra[@]}" "$@"
+fi
+"$bin" "${extra[@]}" "$@"
+
+# The parallel paths on the quick inputs: --threads 2 gives the bytes of --threads 1
+# (quirk-convert to every format, gzip in parallel blocks, and quirk-merge).
+cargo build --quiet --release --bins
+q=target/bench-quick
+rel=target/release
+par_checks=0
+same() { # what, then the command without --threads and its output file as the last word
+  local what=$1; shift
+  local out=${*: -1}
+  "$@" --threads 1 >/dev/null 2>&1 || { echo "bench --quick: FAIL: $what (--threads 1) failed" >&2; exit 1; }
+  mv "$out" "$out.t1"
+  "$@" --threads 2 >/dev/null 2>&1 || { echo "bench --quick: FAIL: $what (--threads 2) failed" >&2; exit 1; }
+  cmp -s "$out" "$out.t1" || { echo "bench --quick: FAIL: $what: --threads 2 differs from --threads 1" >&2; exit 1; }
+  rm -f "$out" "$out.t1"
+  par_checks=$((par_checks + 1))
+}
+same "convert hepmc2 -> hepmc3" "$rel/quirk-convert" "$q/bench.hepmc2" "$q/par.hepmc3"
+same "convert hepmc3 -> hepmc2.gz" "$rel/quirk-convert" "$q/bench.hepmc3" "$q/par.hepmc2.gz"
+same "convert lhe -> lhe" "$rel/quirk-convert" "$q/bench.lhe" "$q/par.lhe"
+same "convert lhe -> hepmc2" "$rel/quirk-convert" "$q/bench.lhe" "$q/par2.hepmc2"
+same "merge lhe + jets -> hepmc2" "$rel/quirk-merge" fixtures/quirk_pairs_m1000.lhe --jets fixtures/scalar_m2000_gg.hepmc2.gz \
+  --recycle-jets --efrac 0.6 -n 64 -q -o "$q/par_merge.hepmc2"
+echo "bench --quick: parallel paths: $par_checks checks, --threads 2 byte-identical to --threads 1"
