@@ -64,7 +64,8 @@ fn lhe_header_line_ending_in_several_crs() {
 /// HepMC3 attributes repeated on one vertex (`A -5 weights`, twice) or particle: the reader
 /// understood the first copy and kept the second verbatim, the writer put verbatim attributes
 /// before the understood ones, so the two values swapped on every read and write. Now the last
-/// copy is the understood one (as in HepMC3), which the writer's order keeps.
+/// copy is the understood one (as in HepMC3) and the earlier copies are dropped (HepMC3 keeps
+/// one value per name and object; see the next test for why they are not kept verbatim).
 #[test]
 fn hepmc3_repeated_vertex_and_particle_attributes() {
     let data = fixture("hepmc3", "repeated_vertex_and_particle_attributes.hepmc3");
@@ -78,13 +79,23 @@ fn hepmc3_repeated_vertex_and_particle_attributes() {
         .iter()
         .map(|a| (a.target, a.name.as_str(), a.value.as_str()))
         .collect();
-    assert_eq!(
-        verbatim,
-        vec![
-            (AttributeTarget::Vertex(VertexId(0)), "weights", "1.0"),
-            (AttributeTarget::Particle(ParticleId(0)), "theta", "0.5"),
-        ]
-    );
+    assert_eq!(verbatim, vec![]);
+    harness::hepmc3(&data);
+}
+
+/// `A 1 theta 0` twice, then `A 1 theta .0`: the last copy was understood (theta 0, the
+/// default, which the writer does not write) and the two before it kept verbatim; read back,
+/// the last verbatim copy became the understood one and vanished from the output, so every
+/// read and write lost one copy and the output never settled. Superseded copies are now
+/// dropped on reading, and the event is written the same way every time.
+#[test]
+fn hepmc3_repeated_attribute_with_the_default_value() {
+    let data = fixture("hepmc3", "repeated_theta_with_the_default_value.hepmc3");
+    let mut reader = hepmc3::Reader::new(&data[..], "t").expect("header");
+    let mut event = Event::new();
+    assert!(reader.read_event(&mut event).expect("event"));
+    assert_eq!(event.particles[0].theta, 0.0);
+    assert!(event.attributes.is_empty(), "{:?}", event.attributes);
     harness::hepmc3(&data);
 }
 
@@ -166,4 +177,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 3;
+const FIXTURES: usize = 4;

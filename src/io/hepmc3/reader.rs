@@ -909,9 +909,12 @@ impl Links {
 
     /// Resolve the attributes: understood ones into the model, the rest verbatim.
     ///
-    /// A repeated event attribute is understood the first time it parses; a repeated
-    /// particle or vertex attribute the last time (HepMC3 keeps one value per name and
-    /// object, the last one read). The other copies are kept verbatim. The writer puts the
+    /// A repeated event attribute is understood the first time it parses (the other copies
+    /// are kept verbatim); a repeated particle or vertex attribute the last time it parses,
+    /// and the copies before that one are dropped: HepMC3 keeps one value per name and
+    /// object, the last one read. (Kept verbatim they would come back as the understood
+    /// copy when the understood value is not written, e.g. theta 0, and every read and
+    /// write would lose one more copy: found by the hepmc3 fuzz target.) The writer puts the
     /// verbatim attributes after the event's understood ones and before those of particles
     /// and vertices, so either way the value understood reads back as the one understood.
     fn attributes(&mut self, event: &mut Event, at: &dyn Fn(u64, String) -> Error) -> Result<()> {
@@ -1076,7 +1079,9 @@ fn particle_attribute(p: &mut Particle, seen_bits: &mut u8, name: &[u8], value: 
         _ => return false,
     };
     if *seen_bits & bit != 0 {
-        return false;
+        // A later copy (read first: see `Links::attributes`) was understood: this one is
+        // superseded, as in HepMC3, and dropped rather than kept verbatim.
+        return true;
     }
     match single(value, parse_f64) {
         Some(v) => {
@@ -1089,8 +1094,11 @@ fn particle_attribute(p: &mut Particle, seen_bits: &mut u8, name: &[u8], value: 
 }
 
 fn vertex_attribute(v: &mut Vertex, seen_bits: &mut u8, name: &[u8], value: &[u8]) -> bool {
-    if name != b"weights" || *seen_bits & seen::WEIGHTS != 0 {
+    if name != b"weights" {
         return false;
+    }
+    if *seen_bits & seen::WEIGHTS != 0 {
+        return true; // superseded by a later copy, as in particle_attribute
     }
     match numbers(value, parse_f64) {
         Some(w) => {
