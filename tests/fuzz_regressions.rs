@@ -6,9 +6,8 @@
 #[allow(dead_code)]
 mod harness;
 
-use quirk_merge::event::AttributeTarget;
 use quirk_merge::io::{hepmc3, lhe};
-use quirk_merge::{Event, ParticleId, VertexId};
+use quirk_merge::Event;
 use std::path::PathBuf;
 
 fn fixtures() -> PathBuf {
@@ -74,12 +73,7 @@ fn hepmc3_repeated_vertex_and_particle_attributes() {
     assert!(reader.read_event(&mut event).expect("event"));
     assert_eq!(event.vertices[0].weights, vec![10.0]);
     assert_eq!(event.particles[0].theta, 0.25);
-    let verbatim: Vec<_> = event
-        .attributes
-        .iter()
-        .map(|a| (a.target, a.name.as_str(), a.value.as_str()))
-        .collect();
-    assert_eq!(verbatim, vec![]);
+    assert!(event.attributes.is_empty(), "{:?}", event.attributes);
     harness::hepmc3(&data);
 }
 
