@@ -59,7 +59,21 @@ fn fast_path(s: &[u8]) -> Option<(f64, usize)> {
         _ => false,
     };
     let mut w: u64 = 0;
-    let int_digits = take_digits(s, &mut i, &mut w);
+    // integer parts are short (1-4 digits): byte by byte, unless long
+    let mut int_digits = 0usize;
+    while let Some(&b) = s.get(i) {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        w = w.wrapping_mul(10).wrapping_add(d as u64);
+        i += 1;
+        int_digits += 1;
+        if int_digits == 4 {
+            int_digits += take_digits(s, &mut i, &mut w);
+            break;
+        }
+    }
     let mut frac_digits = 0usize;
     if s.get(i) == Some(&b'.') {
         i += 1;
@@ -157,6 +171,10 @@ fn take_digits(s: &[u8], i: &mut usize, w: &mut u64) -> usize {
         if m == 0 {
             *w = w.wrapping_mul(100_000_000).wrapping_add(parse_eight(v));
             *i += 8;
+            // `%.16e` fractions end exactly here: look at one byte before reading eight
+            if s.get(*i).is_none_or(|b| !b.is_ascii_digit()) {
+                return *i - start;
+            }
             continue;
         }
         let k = (m.trailing_zeros() / 8) as usize;

@@ -1544,7 +1544,7 @@ mod tests {
         assert_eq!(ev.pdf.as_ref().unwrap().pdf_id, Some([0, 0]));
         let p = &ev.particles[2];
         assert_eq!(p.flows.as_slice(), [(1, 501), (2, 502)]);
-        // A repeated particle attribute: the last copy counts (as in HepMC3).
+        // A repeated particle attribute: the last copy counts, the earlier is dropped (as in HepMC3).
         assert_eq!((p.theta, p.spin), (0.7, -1.0));
         assert!(p.lifetime.is_nan());
         assert_eq!(ev.vertices[0].weights, [0.5, 0.25]);
@@ -1559,7 +1559,7 @@ mod tests {
             [
                 (AttributeTarget::Event, "signal_process_vertex", "0"),
                 (AttributeTarget::Event, "custom", "value \n x"),
-                (AttributeTarget::Particle(ParticleId(2)), "theta", "0.5"),
+                // (the earlier `theta 0.5` of particle 3 is superseded and dropped)
             ]
         );
         assert!(!r.read_event(&mut ev).unwrap());
