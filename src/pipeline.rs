@@ -462,11 +462,16 @@ pub(crate) mod ordered {
         ))
     }
 
+    /// Output buffers the writer thread has written, for the workers to fill
+    /// again (at most a few per thread are kept).
+    type Pool = Mutex<Vec<Vec<u8>>>;
+
     #[allow(clippy::too_many_arguments)]
     fn worker<S, R>(
         spec: &OutputSpec,
         work: &Mutex<Receiver<Batch>>,
         done: &SyncSender<Finished<R>>,
+        pool: &Pool,
         header_done: &AtomicBool,
         state: &mut S,
         process: &(impl Fn(&mut S, &Item, &mut Event) -> Result<R> + Sync),
@@ -518,9 +523,14 @@ pub(crate) mod ordered {
                     }
                 }
             }
+            let recycled = pool
+                .lock()
+                .ok()
+                .and_then(|mut p| p.pop())
+                .unwrap_or_default();
             let bytes = mem
                 .output_mut()
-                .map(|o| o.take_memory())
+                .map(|o| o.swap_memory(recycled))
                 .unwrap_or_default();
             let f = Finished {
                 seq: batch.seq,
@@ -555,17 +565,19 @@ pub(crate) mod ordered {
         let work_rx = Arc::new(Mutex::new(work_rx));
         let (done_tx, done_rx) = sync_channel::<Finished<R>>(threads);
         let header_done = AtomicBool::new(false);
+        let pool: Pool = Mutex::new(Vec::new());
         let last_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
         std::thread::scope(|scope| -> Result<()> {
             let mut workers = Vec::new();
             for _ in 0..threads {
                 let rx = Arc::clone(&work_rx);
                 let tx = done_tx.clone();
-                let (hd, process, skippable, make_state) =
-                    (&header_done, &process, &skippable, &make_state);
+                let (hd, pool, process, skippable, make_state) =
+                    (&header_done, &pool, &process, &skippable, &make_state);
                 workers.push(scope.spawn(move || {
-                    let result = make_state()
-                        .and_then(|mut st| worker(spec, &rx, &tx, hd, &mut st, process, skippable));
+                    let result = make_state().and_then(|mut st| {
+                        worker(spec, &rx, &tx, pool, hd, &mut st, process, skippable)
+                    });
                     if let Err(e) = result {
                         let _ = tx.send(Finished {
                             seq: u64::MAX,
@@ -578,9 +590,9 @@ pub(crate) mod ordered {
                 }));
             }
             drop(done_tx);
-            let (hd, lr) = (&header_done, &last_run);
+            let (hd, lr, pool) = (&header_done, &last_run, &pool);
             let writer =
-                scope.spawn(move || write_in_order(spec, done_rx, account, hd, lr, end_run));
+                scope.spawn(move || write_in_order(spec, done_rx, account, pool, hd, lr, end_run));
 
             let read_result = (|| -> Result<u64> {
                 let mut seq = 0u64;
@@ -633,6 +645,7 @@ pub(crate) mod ordered {
         spec: &OutputSpec,
         done: Receiver<Finished<R>>,
         mut account: impl FnMut(Outcome<R>) -> Result<()>,
+        pool: &Pool,
         header_done: &AtomicBool,
         last_run: &Mutex<Option<Arc<RunInfo>>>,
         end_run: &Mutex<Option<Arc<RunInfo>>>,
@@ -668,6 +681,11 @@ pub(crate) mod ordered {
                 }
                 if let Some(w) = writer.as_mut() {
                     w.write_raw(&d.bytes)?;
+                }
+                if let Ok(mut p) = pool.lock() {
+                    if p.len() < 2 * spec.threads.max(1) + 2 {
+                        p.push(d.bytes);
+                    }
                 }
                 if let Some(e) = d.failure {
                     return Err(e);
