@@ -5,6 +5,7 @@ use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
 use crate::io::{self, AnyReader, AnyWriter, Format, Output, WriteOptions};
 use crate::merge::{MergeConfig, MergeStats, Merger};
+use std::sync::Arc;
 
 /// Everything a merge run needs.
 #[derive(Debug, Clone)]
@@ -52,7 +53,8 @@ struct JetsSource {
     recycle: bool,
     position: u64,
     count: Option<u64>,
-    cache: Option<Vec<Event>>,
+    /// Shared with the items that use them: recycling copies no event.
+    cache: Option<Vec<Arc<Event>>>,
     cached_particles: usize,
 }
 
@@ -72,9 +74,9 @@ impl JetsSource {
         })
     }
 
-    /// Read the jets event that belongs to production position `index`
-    /// (index modulo the file's event count when recycling).
-    fn event_for(&mut self, index: u64, ev: &mut Event) -> Result<()> {
+    /// The jets event that belongs to production position `index` (index
+    /// modulo the file's event count when recycling).
+    fn event_for(&mut self, index: u64) -> Result<Arc<Event>> {
         let target = match self.count {
             Some(n) if n > 0 => index % n,
             _ => index,
@@ -82,17 +84,17 @@ impl JetsSource {
         if let (Some(n), Some(cache)) = (self.count, self.cache.as_ref()) {
             if cache.len() as u64 == n {
                 if let Some(e) = cache.get(target as usize) {
-                    ev.clone_from(e);
-                    return Ok(());
+                    return Ok(Arc::clone(e));
                 }
             }
         }
+        let mut ev = Event::new();
         if target < self.position {
             self.reader = io::open_reader(&self.path)?;
             self.position = 0;
         }
         loop {
-            if !self.reader.read_event(ev)? {
+            if !self.reader.read_event(&mut ev)? {
                 if self.position == 0 {
                     return Err(Error::Usage(format!(
                         "{}: the jets file holds no events",
@@ -108,21 +110,27 @@ impl JetsSource {
                 if self.count.is_none() {
                     self.count = Some(self.position);
                 }
-                return self.event_for(index, ev);
+                return self.event_for(index);
             }
             self.position += 1;
+            let is_target = self.position - 1 == target;
             if self.count.is_none() {
                 if let Some(cache) = self.cache.as_mut() {
                     self.cached_particles += ev.particles.len();
                     if self.cached_particles > JETS_CACHE_PARTICLES {
                         self.cache = None;
                     } else {
-                        cache.push(ev.clone());
+                        let shared = Arc::new(std::mem::take(&mut ev));
+                        cache.push(Arc::clone(&shared));
+                        if is_target {
+                            return Ok(shared);
+                        }
+                        continue;
                     }
                 }
             }
-            if self.position - 1 == target {
-                return Ok(());
+            if is_target {
+                return Ok(Arc::new(ev));
             }
         }
     }
@@ -199,7 +207,6 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     let mut writer: Option<AnyWriter> = None;
     let mut stats = MergeStats::default();
     let mut prod = Event::new();
-    let mut jev = Event::new();
     let mut out = Event::new();
     let mut progress = crate::cli::Progress::new(reader.size(), job.progress);
     let mut index: u64 = 0;
@@ -225,13 +232,10 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
             prod.number
         );
         let jets_event = match jets.as_mut() {
-            Some(j) => {
-                j.event_for(i, &mut jev)?;
-                Some(&jev)
-            }
+            Some(j) => Some(j.event_for(i)?),
             None => None,
         };
-        match merger.merge_event(i, &prod, jets_event, &mut out, &context) {
+        match merger.merge_event(i, &prod, jets_event.as_deref(), &mut out, &context) {
             Ok(report) => {
                 strict_check(job, &context, &report)?;
                 if !announced && job.verbose {
@@ -309,11 +313,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                     }
                     processed += 1;
                     let jets_event = match jets.as_mut() {
-                        Some(j) => {
-                            let mut jev = Event::new();
-                            j.event_for(i, &mut jev)?;
-                            Some(jev)
-                        }
+                        Some(j) => Some(j.event_for(i)?),
                         None => None,
                     };
                     let r = run
@@ -343,7 +343,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let process = |merger: &mut Merger, item: &ordered::Item, out: &mut Event| {
         let context = event_context(job, item.index, item.event.number);
         merger
-            .merge_event(item.index, &item.event, item.jets.as_ref(), out, &context)
+            .merge_event(item.index, &item.event, item.jets.as_deref(), out, &context)
             .map(|r| (r, context))
     };
     let account = |outcome: ordered::Outcome<(crate::merge::EventReport, String)>| -> Result<()> {
@@ -407,7 +407,7 @@ pub(crate) mod ordered {
     pub(crate) struct Item {
         pub index: u64,
         pub event: Event,
-        pub jets: Option<Event>,
+        pub jets: Option<Arc<Event>>,
         pub run: Arc<RunInfo>,
     }
 
