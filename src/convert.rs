@@ -40,12 +40,31 @@ pub fn select_range(
     max: Option<u64>,
     chunk: Option<(u64, u64)>,
 ) -> Result<(u64, Option<u64>)> {
+    select_range_counted(inputs, skip, max, chunk, io::input::count_events)
+}
+
+/// [`select_range`] with the events of each input counted by `count`
+/// (quirk-observe counts inputs that are not event files). Standard input is
+/// refused for a chunk: it cannot be read twice (once to count, once to use).
+pub fn select_range_counted(
+    inputs: &[String],
+    skip: u64,
+    max: Option<u64>,
+    chunk: Option<(u64, u64)>,
+    count: impl Fn(&str) -> Result<u64>,
+) -> Result<(u64, Option<u64>)> {
     let Some((i, n)) = chunk else {
         return Ok((skip, max));
     };
     let mut total = 0u64;
     for path in inputs {
-        total += count_for_chunks(path)?;
+        if path == "-" {
+            return Err(Error::Usage(
+                "--chunk needs the number of events before reading: give files, not standard input (-)"
+                    .into(),
+            ));
+        }
+        total += count(path)?;
     }
     let mut selected = total.saturating_sub(skip);
     if let Some(m) = max {
@@ -53,18 +72,6 @@ pub fn select_range(
     }
     let (a, b) = io::input::chunk_range(i, n, selected);
     Ok((skip + a, Some(b - a)))
-}
-
-/// The event count of `path` for `--chunk`: refused for standard input,
-/// which cannot be read twice (once to count, once to convert).
-pub fn count_for_chunks(path: &str) -> Result<u64> {
-    if path == "-" {
-        return Err(Error::Usage(
-            "--chunk needs the number of events before reading: give files, not standard input (-)"
-                .into(),
-        ));
-    }
-    io::input::count_events(path)
 }
 
 /// Counts of a conversion, printed by the binary.

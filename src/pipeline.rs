@@ -191,19 +191,47 @@ fn event_context(job: &MergeJob, index: u64, number: i64) -> String {
     )
 }
 
-fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
+/// What both runs start from: the range of production positions (`--skip`,
+/// `-n`, `--chunk`), a merger (which checks the configuration), the production
+/// reader and the jets source, set up in this order.
+struct Start {
+    skip: u64,
+    max_events: Option<u64>,
+    merger: Merger,
+    reader: AnyReader,
+    jets: Option<JetsSource>,
+}
+
+fn start(job: &MergeJob) -> Result<Start> {
     let (skip, max_events) = crate::convert::select_range(
         std::slice::from_ref(&job.production),
         job.skip,
         job.max_events,
         job.chunk,
     )?;
-    let mut merger = Merger::new(job.config)?;
-    let mut reader = io::open_reader(&job.production)?;
-    let mut jets = match &job.jets {
+    let merger = Merger::new(job.config)?;
+    let reader = io::open_reader(&job.production)?;
+    let jets = match &job.jets {
         Some(p) => Some(JetsSource::open(p, job.recycle_jets)?),
         None => None,
     };
+    Ok(Start {
+        skip,
+        max_events,
+        merger,
+        reader,
+        jets,
+    })
+}
+
+fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
+    let Start {
+        skip,
+        max_events,
+        mut merger,
+        mut reader,
+        mut jets,
+    } = start(job)?;
     let mut writer: Option<AnyWriter> = None;
     let mut stats = MergeStats::default();
     let mut prod = Event::new();
@@ -276,18 +304,14 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
 /// input order; the accounting runs in order too, so output and summary are
 /// those of the sequential run.
 fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
-    let (skip, max_events) = crate::convert::select_range(
-        std::slice::from_ref(&job.production),
-        job.skip,
-        job.max_events,
-        job.chunk,
-    )?;
-    Merger::new(job.config)?; // validate before starting threads
-    let mut reader = io::open_reader(&job.production)?;
-    let mut jets = match &job.jets {
-        Some(p) => Some(JetsSource::open(p, job.recycle_jets)?),
-        None => None,
-    };
+    // (the workers make their own mergers; this one only checked the configuration)
+    let Start {
+        skip,
+        max_events,
+        mut reader,
+        mut jets,
+        ..
+    } = start(job)?;
     let spec = ordered::OutputSpec {
         path: &job.output,
         format: job.format,

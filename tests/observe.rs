@@ -1140,22 +1140,20 @@ fn binary_select_and_plot_combine_chunk_files_as_one_sample() {
     let bkg = d.join("bkg_obs.csv");
     observe_to(&[path_str(&d.join("sig.csv")), "--xsec", "0.5"], &sig);
     observe_to(&[path_str(&d.join("bkg.csv")), "--xsec", "1000"], &bkg);
-    let mut sig_parts = Vec::new();
-    for i in 1..=3 {
-        let p = d.join(format!("sig_{i}.csv"));
-        let input = d.join("sig.csv");
-        let chunk = format!("{i}/3");
-        observe_to(&[path_str(&input), "--xsec", "0.5", "--chunk", &chunk], &p);
-        sig_parts.push(p.to_str().unwrap().to_string());
-    }
-    let mut bkg_parts = Vec::new();
-    for i in 1..=4 {
-        let p = d.join(format!("bkg_{i}.csv"));
-        let input = d.join("bkg.csv");
-        let chunk = format!("{i}/4");
-        observe_to(&[path_str(&input), "--xsec", "1000", "--chunk", &chunk], &p);
-        bkg_parts.push(p.to_str().unwrap().to_string());
-    }
+    // `observe --chunk I/N` of `name.csv` for every I: the part files, in order
+    let parts = |name: &str, xsec: &str, n: usize| -> Vec<String> {
+        let input = d.join(format!("{name}.csv"));
+        (1..=n)
+            .map(|i| {
+                let p = d.join(format!("{name}_{i}.csv"));
+                let chunk = format!("{i}/{n}");
+                observe_to(&[path_str(&input), "--xsec", xsec, "--chunk", &chunk], &p);
+                p.to_str().unwrap().to_string()
+            })
+            .collect()
+    };
+    let sig_parts = parts("sig", "0.5", 3);
+    let bkg_parts = parts("bkg", "1000", 4);
     let table = |signal: &[String], background: &[Vec<String>]| -> String {
         let mut c = bin();
         c.args([
@@ -1179,7 +1177,7 @@ fn binary_select_and_plot_combine_chunk_files_as_one_sample() {
         &[sig.to_str().unwrap().into()],
         &[vec![bkg.to_str().unwrap().into()]],
     );
-    let combined = table(&sig_parts, &[bkg_parts.clone()]);
+    let combined = table(&sig_parts, std::slice::from_ref(&bkg_parts));
     // labels of the background differ (bkg_obs vs bkg): compare with them removed
     let strip = |t: &str| t.replace("bkg_obs", "B").replace("bkg", "B");
     assert_eq!(strip(&single), strip(&combined));

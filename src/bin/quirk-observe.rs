@@ -380,24 +380,21 @@ fn write_text(path: &str, text: &str) -> Result<()> {
 fn observe(c: ObserveCmd) -> Result<()> {
     let options = c.observe.options()?;
     // The events [first, end) of all inputs together that this run observes.
-    let (first, end) = match c.chunk {
-        None => (0, c.max_events.unwrap_or(u64::MAX)),
-        Some((i, n)) => {
-            let mut total = 0u64;
-            for path in &c.inputs {
-                total += source::count_events(path)?;
-            }
-            let selected = c.max_events.map_or(total, |m| total.min(m));
-            quirk_merge::io::input::chunk_range(i, n, selected)
-        }
-    };
+    let (first, count) = quirk_merge::convert::select_range_counted(
+        &c.inputs,
+        0,
+        c.max_events,
+        c.chunk,
+        source::count_events,
+    )?;
+    let end = count.map_or(u64::MAX, |n| first + n);
     let mut observer = Observer::new(options);
     let mut inputs = EventInputs::new();
     let mut row = Observables::default();
     let mut writer = ObservablesWriter::new(Output::create(&c.output, false)?, &c.output);
     let mut position = 0u64;
     let mut n = 0u64;
-    'files: for path in &c.inputs {
+    for path in &c.inputs {
         if position >= end {
             break;
         }
@@ -416,9 +413,6 @@ fn observe(c: ObserveCmd) -> Result<()> {
             row.cross_section_pb = c.xsec.unwrap_or(meta.cross_section_pb);
             writer.write(&row)?;
             n += 1;
-            if position >= end {
-                break 'files;
-            }
         }
     }
     writer.finish()?.commit()?;

@@ -279,14 +279,8 @@ impl EventSource {
 
 /// The number of events of an event input, for `--chunk`: a scan of the
 /// event-start lines for LHE and HepMC ([`input::count_events`]), a full read
-/// for the other kinds. Standard input is refused (it cannot be read twice).
+/// for the other kinds.
 pub fn count_events(path: &str) -> Result<u64> {
-    if path == "-" {
-        return Err(Error::Usage(
-            "--chunk needs the number of events before reading: give files, not standard input (-)"
-                .into(),
-        ));
-    }
     let (inner, _) = open_inner(path)?;
     let mut n = 0u64;
     match inner {
