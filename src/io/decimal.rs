@@ -46,18 +46,11 @@ pub fn parse(tok: &[u8]) -> Option<f64> {
 
 #[inline(always)]
 fn fast_path(s: &[u8]) -> Option<(f64, usize)> {
-    let mut i = 0usize;
-    let neg = match s.first() {
-        Some(b'-') => {
-            i = 1;
-            true
-        }
-        Some(b'+') => {
-            i = 1;
-            false
-        }
-        _ => false,
-    };
+    // the sign without a branch: signs of momenta are random, a mispredicted
+    // branch here cost 13% of the time of a HepMC2 number
+    let b0 = *s.first()?;
+    let neg = b0 == b'-';
+    let mut i = (neg | (b0 == b'+')) as usize;
     let mut w: u64 = 0;
     // integer parts are short (1-4 digits): byte by byte, unless long
     let mut int_digits = 0usize;
@@ -129,7 +122,7 @@ fn fast_path(s: &[u8]) -> Option<(f64, usize)> {
     } else {
         eisel_lemire(w, q)?
     };
-    Some((if neg { -v } else { v }, i))
+    Some((f64::from_bits(v.to_bits() | ((neg as u64) << 63)), i))
 }
 
 /// 10^k for k = 0..8.
