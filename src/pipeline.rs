@@ -401,19 +401,26 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     Ok(stats)
 }
 
-/// An ordered parallel pipeline: items read on the calling thread are
-/// processed and formatted in batches on worker threads, each with its own
-/// state and memory writer, and written in input order by a writer thread
-/// that also runs the accounting in order. The bytes written are those a
-/// single thread would write.
+/// An ordered parallel pipeline on exactly `threads` threads: the calling
+/// thread reads items and hands them out in batches to `threads - 1` worker
+/// threads, and processes a batch itself whenever the queue is full; each
+/// thread has its own state and memory writer. Whichever thread finishes the
+/// batch that is next in input order writes it (and the finished batches
+/// behind it) and runs the accounting, in order. The bytes written are those
+/// a single thread would write.
+///
+/// There is no reading or writing thread of its own: on a virtual machine a
+/// thread's wake-up costs tens of microseconds, and with a reader and a writer
+/// beside the workers (five wake-ups per batch) the pipeline spent 5-7% more
+/// CPU than the sequential run and left the cores 6% idle.
 pub(crate) mod ordered {
     use super::*;
     use std::collections::BTreeMap;
     use std::sync::atomic::{AtomicBool, Ordering};
-    use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+    use std::sync::mpsc::{sync_channel, Receiver, TrySendError};
     use std::sync::{Arc, Mutex};
 
-    // Events per batch; with the channel bounds below it caps the bytes in flight
+    // Events per batch; with the queue bound below it caps the bytes in flight
     // (merged events are a few hundred kB each).
     const BATCH: usize = 8;
 
@@ -450,6 +457,8 @@ pub(crate) mod ordered {
 
     struct Finished<R> {
         seq: u64,
+        /// The thread that filled `bytes`.
+        owner: usize,
         bytes: Vec<u8>,
         outcomes: Vec<Outcome<R>>,
         failure: Option<Error>,
@@ -486,46 +495,85 @@ pub(crate) mod ordered {
         ))
     }
 
-    /// Output buffers the writer thread has written, for the workers to fill
-    /// again (at most a few per thread are kept).
-    type Pool = Mutex<Vec<Vec<u8>>>;
+    /// The in-order end of the pipeline, behind one lock: finished batches
+    /// waiting for their turn, the output (opened with the first bytes), the
+    /// accounting, written buffers for reuse, and the first error.
+    struct Commit<A> {
+        pending: BTreeMap<u64, Finished<A>>,
+        next: u64,
+        writer: Option<AnyWriter>,
+        /// Written buffers by the thread that filled them: a thread gets its own
+        /// back, still in its core's cache, not one the other core just wrote.
+        pools: Vec<Vec<Vec<u8>>>,
+        error: Option<Error>,
+    }
 
-    #[allow(clippy::too_many_arguments)]
-    fn worker<S, R>(
-        spec: &OutputSpec,
-        work: &Mutex<Receiver<Batch>>,
-        done: &SyncSender<Finished<R>>,
-        pool: &Pool,
-        header_done: &AtomicBool,
-        state: &mut S,
-        process: &(impl Fn(&mut S, &Item, &mut Event) -> Result<R> + Sync),
-        skippable: &(impl Fn(&Error) -> bool + Sync),
-    ) -> Result<()> {
-        let mut mem = AnyWriter::new(Output::memory(), spec.format, spec.write)?;
-        mem.skip_header();
-        let mut out = Event::new();
-        loop {
-            let batch = {
-                let Ok(guard) = work.lock() else {
-                    return Ok(());
-                };
-                match guard.recv() {
-                    Ok(b) => b,
-                    Err(_) => return Ok(()),
-                }
-            };
-            let want_header = !header_done.load(Ordering::Relaxed);
+    /// What every thread of the pipeline shares.
+    struct Shared<'a, S, R, A, P, K> {
+        spec: &'a OutputSpec<'a>,
+        process: &'a P,
+        skippable: &'a K,
+        account: &'a Mutex<A>,
+        commit: &'a Mutex<Commit<R>>,
+        header_done: AtomicBool,
+        /// Set by the first error: nobody takes new work.
+        stop: AtomicBool,
+        state: std::marker::PhantomData<fn(&mut S)>,
+    }
+
+    /// One thread's state: the caller's (a merger) and a memory writer.
+    struct Local<S> {
+        id: usize,
+        state: S,
+        mem: AnyWriter,
+        out: Event,
+    }
+
+    impl<S> Local<S> {
+        fn new(id: usize, state: S, spec: &OutputSpec) -> Result<Self> {
+            let mut mem = AnyWriter::new(Output::memory(), spec.format, spec.write)?;
+            mem.skip_header();
+            Ok(Local {
+                id,
+                state,
+                mem,
+                out: Event::new(),
+            })
+        }
+    }
+
+    impl<S, R, A, P, K> Shared<'_, S, R, A, P, K>
+    where
+        A: FnMut(Outcome<R>) -> Result<()>,
+        P: Fn(&mut S, &Item, &mut Event) -> Result<R>,
+        K: Fn(&Error) -> bool,
+    {
+        fn stopped(&self) -> bool {
+            self.stop.load(Ordering::Relaxed)
+        }
+
+        /// Record an error (the first one wins) and stop the pipeline.
+        fn fail(&self, e: Error) {
+            self.stop.store(true, Ordering::Relaxed);
+            if let Ok(mut c) = self.commit.lock() {
+                c.error.get_or_insert(e);
+            }
+        }
+
+        /// Process a batch on this thread and commit it.
+        fn run_batch(&self, local: &mut Local<S>, batch: Batch) {
+            let want_header = !self.header_done.load(Ordering::Relaxed);
             let mut header = None;
             let mut outcomes = Vec::with_capacity(batch.items.len());
             let mut failure = None;
             for item in &batch.items {
-                match process(state, item, &mut out) {
+                match (self.process)(&mut local.state, item, &mut local.out) {
                     Ok(r) => match format_event(
-                        &mut mem,
-                        &out,
+                        &mut local.mem,
+                        &local.out,
                         &item.run,
                         want_header && header.is_none(),
-                        spec,
+                        self.spec,
                     ) {
                         Ok(h) => {
                             if h.is_some() {
@@ -538,7 +586,7 @@ pub(crate) mod ordered {
                             break;
                         }
                     },
-                    Err(e) if skippable(&e) => {
+                    Err(e) if (self.skippable)(&e) => {
                         outcomes.push(Outcome::Skipped(item.index + 1, e.to_string()))
                     }
                     Err(e) => {
@@ -547,33 +595,107 @@ pub(crate) mod ordered {
                     }
                 }
             }
-            let recycled = pool
+            let recycled = self
+                .commit
                 .lock()
                 .ok()
-                .and_then(|mut p| p.pop())
+                .and_then(|mut c| c.pools.get_mut(local.id).and_then(|p| p.pop()))
                 .unwrap_or_default();
-            let bytes = mem
+            let bytes = local
+                .mem
                 .output_mut()
                 .map(|o| o.swap_memory(recycled))
                 .unwrap_or_default();
-            let f = Finished {
+            self.commit(Finished {
                 seq: batch.seq,
+                owner: local.id,
                 bytes,
                 outcomes,
                 failure,
                 header,
+            });
+        }
+
+        /// Queue a finished batch and write every batch that is now next in order.
+        fn commit(&self, done: Finished<R>) {
+            let Ok(mut guard) = self.commit.lock() else {
+                self.stop.store(true, Ordering::Relaxed);
+                return;
             };
-            if done.send(f).is_err() {
-                return Ok(());
+            let c = &mut *guard;
+            if c.error.is_some() {
+                return;
+            }
+            c.pending.insert(done.seq, done);
+            while let Some(d) = c.pending.remove(&c.next) {
+                c.next += 1;
+                if let Err(e) = self.write_one(c, d) {
+                    c.error = Some(e);
+                    c.pending.clear();
+                    self.stop.store(true, Ordering::Relaxed);
+                    return;
+                }
+            }
+        }
+
+        fn write_one(&self, c: &mut Commit<R>, d: Finished<R>) -> Result<()> {
+            {
+                let mut account = self
+                    .account
+                    .lock()
+                    .map_err(|_| Error::Usage("internal: the accounting panicked".into()))?;
+                for o in d.outcomes {
+                    (*account)(o)?;
+                }
+            }
+            if c.writer.is_none() && !d.bytes.is_empty() {
+                let spec = self.spec;
+                let o = Output::create_with_threads(spec.path, spec.gzip, spec.threads)?;
+                let mut w = AnyWriter::new(o, spec.format, spec.write)?;
+                w.skip_header();
+                let header = d.header.as_deref().ok_or_else(|| {
+                    Error::Usage("internal: the first written batch came without its header".into())
+                })?;
+                w.write_raw(header)?;
+                self.header_done.store(true, Ordering::Relaxed);
+                c.writer = Some(w);
+            }
+            if let Some(w) = c.writer.as_mut() {
+                w.write_raw(&d.bytes)?;
+            }
+            if let Some(p) = c.pools.get_mut(d.owner) {
+                if p.len() < 4 {
+                    p.push(d.bytes);
+                }
+            }
+            match d.failure {
+                Some(e) => Err(e),
+                None => Ok(()),
+            }
+        }
+
+        /// A worker thread: batches from the queue until it closes or the run stops.
+        fn work(&self, queue: &Mutex<Receiver<Batch>>, local: &mut Local<S>) {
+            while !self.stopped() {
+                let batch = {
+                    let Ok(guard) = queue.lock() else {
+                        return;
+                    };
+                    match guard.recv() {
+                        Ok(b) => b,
+                        Err(_) => return,
+                    }
+                };
+                self.run_batch(local, batch);
             }
         }
     }
 
     /// Run the pipeline: `source` yields items (on this thread), `process`
-    /// turns an item into the event to write (in `out`) and a report, on a
-    /// worker with its own state from `make_state`; errors for which
-    /// `skippable` holds are accounted as skipped; `account` sees every
-    /// outcome in input order on the writer thread; an error from it stops the run.
+    /// turns an item into the event to write (in `out`) and a report, with a
+    /// per-thread state from `make_state`; errors for which `skippable` holds
+    /// are accounted as skipped; `account` sees every outcome in input order;
+    /// an error from it stops the run.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn run<S, R: Send>(
         spec: &OutputSpec,
@@ -585,152 +707,117 @@ pub(crate) mod ordered {
         end_run: &Mutex<Option<Arc<RunInfo>>>,
     ) -> Result<()> {
         let threads = spec.threads.max(1);
-        let (work_tx, work_rx) = sync_channel::<Batch>(threads);
-        let work_rx = Arc::new(Mutex::new(work_rx));
-        let (done_tx, done_rx) = sync_channel::<Finished<R>>(threads);
-        let header_done = AtomicBool::new(false);
-        let pool: Pool = Mutex::new(Vec::new());
-        let last_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
+        // Deep enough that the workers never starve while this thread processes a batch.
+        let (work_tx, work_rx) = sync_channel::<Batch>(2 * threads);
+        let queue = Mutex::new(work_rx);
+        let account = Mutex::new(account);
+        let commit = Mutex::new(Commit {
+            pending: BTreeMap::new(),
+            next: 0,
+            writer: None,
+            pools: vec![Vec::new(); threads],
+            error: None,
+        });
+        let shared = Shared {
+            spec,
+            process: &process,
+            skippable: &skippable,
+            account: &account,
+            commit: &commit,
+            header_done: AtomicBool::new(false),
+            stop: AtomicBool::new(false),
+            state: std::marker::PhantomData,
+        };
+        let mut last_run: Option<Arc<RunInfo>> = None;
         std::thread::scope(|scope| -> Result<()> {
             let mut workers = Vec::new();
-            for _ in 0..threads {
-                let rx = Arc::clone(&work_rx);
-                let tx = done_tx.clone();
-                let (hd, pool, process, skippable, make_state) =
-                    (&header_done, &pool, &process, &skippable, &make_state);
+            for id in 1..threads {
+                let (shared, queue, make_state) = (&shared, &queue, &make_state);
                 workers.push(scope.spawn(move || {
-                    let result = make_state().and_then(|mut st| {
-                        worker(spec, &rx, &tx, pool, hd, &mut st, process, skippable)
-                    });
-                    if let Err(e) = result {
-                        let _ = tx.send(Finished {
-                            seq: u64::MAX,
-                            bytes: Vec::new(),
-                            outcomes: Vec::new(),
-                            failure: Some(e),
-                            header: None,
-                        });
+                    match make_state().and_then(|st| Local::new(id, st, spec)) {
+                        Ok(mut local) => shared.work(queue, &mut local),
+                        Err(e) => shared.fail(e),
                     }
                 }));
             }
-            drop(done_tx);
-            let (hd, lr, pool) = (&header_done, &last_run, &pool);
-            let writer =
-                scope.spawn(move || write_in_order(spec, done_rx, account, pool, hd, lr, end_run));
-
+            let mut local = Local::new(0, make_state()?, spec)?;
             let read_result = (|| -> Result<u64> {
                 let mut seq = 0u64;
                 let mut items = Vec::with_capacity(BATCH);
-                while let Some(item) = source()? {
-                    if let Ok(mut g) = last_run.lock() {
-                        if g.as_ref().is_none_or(|r| !Arc::ptr_eq(r, &item.run)) {
-                            *g = Some(Arc::clone(&item.run));
+                let hand_out = |items: Vec<Item>, seq: u64, local: &mut Local<S>| {
+                    let batch = Batch { seq, items };
+                    if threads == 1 {
+                        // no worker: a queued batch would wait for the end, and every
+                        // batch after it with it
+                        return shared.run_batch(local, batch);
+                    }
+                    match work_tx.try_send(batch) {
+                        Ok(()) => {}
+                        // queue full (or no worker left): this thread's turn
+                        Err(TrySendError::Full(b) | TrySendError::Disconnected(b)) => {
+                            shared.run_batch(local, b)
                         }
+                    }
+                };
+                while !shared.stopped() {
+                    let Some(item) = source()? else { break };
+                    if last_run.as_ref().is_none_or(|r| !Arc::ptr_eq(r, &item.run)) {
+                        last_run = Some(Arc::clone(&item.run));
                     }
                     items.push(item);
                     if items.len() == BATCH {
-                        let batch = Batch {
-                            seq,
-                            items: std::mem::replace(&mut items, Vec::with_capacity(BATCH)),
-                        };
+                        let full = std::mem::replace(&mut items, Vec::with_capacity(BATCH));
+                        hand_out(full, seq, &mut local);
                         seq += 1;
-                        if work_tx.send(batch).is_err() {
-                            return Ok(seq); // the writer stopped: it reports why
-                        }
                     }
                 }
-                if !items.is_empty() {
-                    let _ = work_tx.send(Batch { seq, items });
+                if !items.is_empty() && !shared.stopped() {
+                    hand_out(items, seq, &mut local);
                     seq += 1;
                 }
                 Ok(seq)
             })();
+            if read_result.is_err() {
+                shared.stop.store(true, Ordering::Relaxed);
+            }
+            // What is still queued: this thread helps until the queue is empty.
             drop(work_tx);
-            let written = writer
-                .join()
-                .map_err(|_| Error::Usage("internal: the writer thread panicked".into()))?;
+            if read_result.is_ok() {
+                shared.work(&queue, &mut local);
+            }
             for w in workers {
-                let _ = w.join();
+                if w.join().is_err() {
+                    shared.fail(Error::Usage("internal: a worker thread panicked".into()));
+                }
             }
             // The output is committed only here, when reading also went to the
-            // end: after a read error the writer is dropped with its temporary file.
+            // end: after an error the writer is dropped with its temporary file.
+            let mut c = commit
+                .lock()
+                .map_err(|_| Error::Usage("internal: the writer panicked".into()))?;
+            if let Some(e) = c.error.take() {
+                return Err(e);
+            }
             let batches = read_result?;
-            let (got, w, run) = written?;
-            if got != batches {
+            if c.next != batches {
                 return Err(Error::Usage(format!(
-                    "internal: {got} of {batches} batches written"
+                    "internal: {} of {batches} batches written",
+                    c.next
                 )));
             }
+            // the run of the last item written, else the input's after its end
+            let run = last_run
+                .or_else(|| end_run.lock().ok().and_then(|g| g.clone()))
+                .unwrap_or_default();
+            let w = match c.writer.take() {
+                Some(w) => w,
+                None => AnyWriter::new(
+                    Output::create_with_threads(spec.path, spec.gzip, spec.threads)?,
+                    spec.format,
+                    spec.write,
+                )?,
+            };
             w.finish(&run)
         })
-    }
-
-    fn write_in_order<R>(
-        spec: &OutputSpec,
-        done: Receiver<Finished<R>>,
-        mut account: impl FnMut(Outcome<R>) -> Result<()>,
-        pool: &Pool,
-        header_done: &AtomicBool,
-        last_run: &Mutex<Option<Arc<RunInfo>>>,
-        end_run: &Mutex<Option<Arc<RunInfo>>>,
-    ) -> Result<(u64, AnyWriter, RunInfo)> {
-        let mut pending: BTreeMap<u64, Finished<R>> = BTreeMap::new();
-        let mut next = 0u64;
-        let mut writer: Option<AnyWriter> = None;
-        for d in done.iter() {
-            if d.seq == u64::MAX {
-                if let Some(e) = d.failure {
-                    return Err(e);
-                }
-                continue;
-            }
-            pending.insert(d.seq, d);
-            while let Some(d) = pending.remove(&next) {
-                next += 1;
-                for o in d.outcomes {
-                    account(o)?;
-                }
-                if writer.is_none() && !d.bytes.is_empty() {
-                    let o = Output::create_with_threads(spec.path, spec.gzip, spec.threads)?;
-                    let mut w = AnyWriter::new(o, spec.format, spec.write)?;
-                    w.skip_header();
-                    let header = d.header.as_deref().ok_or_else(|| {
-                        Error::Usage(
-                            "internal: the first written batch came without its header".into(),
-                        )
-                    })?;
-                    w.write_raw(header)?;
-                    header_done.store(true, Ordering::Relaxed);
-                    writer = Some(w);
-                }
-                if let Some(w) = writer.as_mut() {
-                    w.write_raw(&d.bytes)?;
-                }
-                if let Ok(mut p) = pool.lock() {
-                    if p.len() < 2 * spec.threads.max(1) + 2 {
-                        p.push(d.bytes);
-                    }
-                }
-                if let Some(e) = d.failure {
-                    return Err(e);
-                }
-            }
-        }
-        // the run of the last item written, else the input's after its end
-        let run = last_run
-            .lock()
-            .ok()
-            .and_then(|g| g.clone())
-            .or_else(|| end_run.lock().ok().and_then(|g| g.clone()))
-            .unwrap_or_default();
-        let w = match writer {
-            Some(w) => w,
-            None => AnyWriter::new(
-                Output::create_with_threads(spec.path, spec.gzip, spec.threads)?,
-                spec.format,
-                spec.write,
-            )?,
-        };
-        Ok((next, w, (*run).clone()))
     }
 }

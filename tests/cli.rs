@@ -455,6 +455,78 @@ fn an_event_that_cannot_be_processed_exits_3() {
 // ---------------------------------------------------------------------------
 // Accounting
 
+/// Bad events deep in a run of many batches, where worker threads finish out
+/// of order and whichever thread finishes the next batch writes it: every
+/// thread count reports the first bad event as the sequential run does and
+/// leaves no output; with --skip-bad the outputs and the summaries agree.
+#[test]
+fn parallel_runs_fail_and_skip_like_the_sequential_run() {
+    let dir = tempdir();
+    let bad = [37, 38, 90];
+    let prod = file(dir.path(), "prod.lhe", production_lhe(120, &bad));
+    let p = path_str(&prod);
+    let mut first: Option<(String, String)> = None;
+    for threads in ["1", "2", "3", "5"] {
+        let out = dir.path().join(format!("failed{threads}.hepmc2"));
+        let r = run(
+            MERGE,
+            &[
+                p,
+                "--efrac",
+                "0.3",
+                "--threads",
+                threads,
+                "-o",
+                path_str(&out),
+            ],
+        );
+        assert_eq!(r.code, Some(3), "--threads {threads}: {}", r.stderr);
+        let last = r.stderr.lines().last().unwrap_or("").to_string();
+        assert!(
+            last.contains("(event 37, number 37)"),
+            "--threads {threads}: {last}"
+        );
+        assert!(
+            !out.exists(),
+            "--threads {threads}: a partial output was left"
+        );
+        assert!(part_files(dir.path()).is_empty(), "--threads {threads}");
+
+        let out = dir.path().join(format!("skipped{threads}.hepmc2"));
+        let r = run(
+            MERGE,
+            &[
+                p,
+                "--efrac",
+                "0.3",
+                "--skip-bad",
+                "--threads",
+                threads,
+                "-o",
+                path_str(&out),
+            ],
+        );
+        assert_eq!(r.code, Some(0), "--threads {threads}: {}", r.stderr);
+        assert!(
+            r.stderr.contains("events: 120 in, 117 out, 3 skipped\n"),
+            "--threads {threads}: {}",
+            r.stderr
+        );
+        let bytes = String::from_utf8(std::fs::read(&out).unwrap()).unwrap();
+        assert_eq!(bytes.matches("\nE ").count(), 117);
+        match &first {
+            None => first = Some((last, bytes)),
+            Some((msg, b)) => {
+                assert_eq!(&last, msg, "--threads {threads}: another error");
+                assert!(
+                    b == &bytes,
+                    "--threads {threads} changes the --skip-bad output"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn merge_skip_bad_lists_every_skipped_event_and_strict_fails() {
     let dir = tempdir();
