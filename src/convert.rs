@@ -260,7 +260,7 @@ fn convert_parallel(
         threads: opts.threads,
         gzip: opts.gzip,
     };
-    let source = || -> Result<Option<ordered::Item>> {
+    let source = |mut event: Event| -> Result<Option<ordered::Item>> {
         loop {
             if max_events.is_some_and(|n| summary.written >= n) {
                 if run.is_none() {
@@ -287,7 +287,6 @@ fn convert_parallel(
                 summary.inputs += 1;
             }
             let Some(r) = reader.as_mut() else { continue };
-            let mut event = Event::new();
             if !r.read_event(&mut event)? {
                 if run.is_none() {
                     run = Some(r.run_info().clone());
@@ -318,8 +317,10 @@ fn convert_parallel(
             return Ok(Some(item));
         }
     };
-    let process = |_: &mut (), item: &ordered::Item, out: &mut Event| -> Result<()> {
-        out.clone_from(&item.event);
+    // the event is written as read: swapped in, not copied (the worker's last
+    // event goes back to the reading thread with the item)
+    let process = |_: &mut (), item: &mut ordered::Item, out: &mut Event| -> Result<()> {
+        std::mem::swap(out, &mut item.event);
         Ok(())
     };
     ordered::run(

@@ -324,10 +324,9 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let mut processed: u64 = 0;
     let mut run: Option<std::sync::Arc<RunInfo>> = None;
     let end_run = std::sync::Mutex::new(None);
-    let source = || -> Result<Option<ordered::Item>> {
+    let source = |mut prod: Event| -> Result<Option<ordered::Item>> {
         loop {
             let at_end = max_events.is_some_and(|n| processed >= n) || {
-                let mut prod = Event::new();
                 let more = reader.read_event(&mut prod)?;
                 if more {
                     let i = index;
@@ -364,7 +363,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     };
     let mut stats = MergeStats::default();
     let mut announced = false;
-    let process = |merger: &mut Merger, item: &ordered::Item, out: &mut Event| {
+    let process = |merger: &mut Merger, item: &mut ordered::Item, out: &mut Event| {
         let context = event_context(job, item.index, item.event.number);
         merger
             .merge_event(item.index, &item.event, item.jets.as_deref(), out, &context)
@@ -423,6 +422,9 @@ pub(crate) mod ordered {
     // Events per batch; with the queue bound below it caps the bytes in flight
     // (merged events are a few hundred kB each).
     const BATCH: usize = 8;
+
+    /// Input events kept for reuse: about what is in flight.
+    const EVENTS_KEPT: usize = 8 * BATCH;
 
     /// Where and how the pipeline writes.
     pub(crate) struct OutputSpec<'a> {
@@ -518,6 +520,8 @@ pub(crate) mod ordered {
         header_done: AtomicBool,
         /// Set by the first error: nobody takes new work.
         stop: AtomicBool,
+        /// Input events processed, for the reading thread to read into again.
+        events: Mutex<Vec<Event>>,
         state: std::marker::PhantomData<fn(&mut S)>,
     }
 
@@ -545,7 +549,7 @@ pub(crate) mod ordered {
     impl<S, R, A, P, K> Shared<'_, S, R, A, P, K>
     where
         A: FnMut(Outcome<R>) -> Result<()>,
-        P: Fn(&mut S, &Item, &mut Event) -> Result<R>,
+        P: Fn(&mut S, &mut Item, &mut Event) -> Result<R>,
         K: Fn(&Error) -> bool,
     {
         fn stopped(&self) -> bool {
@@ -561,12 +565,12 @@ pub(crate) mod ordered {
         }
 
         /// Process a batch on this thread and commit it.
-        fn run_batch(&self, local: &mut Local<S>, batch: Batch) {
+        fn run_batch(&self, local: &mut Local<S>, mut batch: Batch) {
             let want_header = !self.header_done.load(Ordering::Relaxed);
             let mut header = None;
             let mut outcomes = Vec::with_capacity(batch.items.len());
             let mut failure = None;
-            for item in &batch.items {
+            for item in &mut batch.items {
                 match (self.process)(&mut local.state, item, &mut local.out) {
                     Ok(r) => match format_event(
                         &mut local.mem,
@@ -592,6 +596,14 @@ pub(crate) mod ordered {
                     Err(e) => {
                         failure = Some(e);
                         break;
+                    }
+                }
+            }
+            // the input events go back to the reading thread, allocations and all
+            if let Ok(mut pool) = self.events.lock() {
+                for item in batch.items {
+                    if pool.len() < EVENTS_KEPT {
+                        pool.push(item.event);
                     }
                 }
             }
@@ -699,9 +711,9 @@ pub(crate) mod ordered {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn run<S, R: Send>(
         spec: &OutputSpec,
-        mut source: impl FnMut() -> Result<Option<Item>>,
+        mut source: impl FnMut(Event) -> Result<Option<Item>>,
         make_state: impl Fn() -> Result<S> + Sync,
-        process: impl Fn(&mut S, &Item, &mut Event) -> Result<R> + Sync,
+        process: impl Fn(&mut S, &mut Item, &mut Event) -> Result<R> + Sync,
         skippable: impl Fn(&Error) -> bool + Sync,
         account: impl FnMut(Outcome<R>) -> Result<()> + Send,
         end_run: &Mutex<Option<Arc<RunInfo>>>,
@@ -726,6 +738,7 @@ pub(crate) mod ordered {
             commit: &commit,
             header_done: AtomicBool::new(false),
             stop: AtomicBool::new(false),
+            events: Mutex::new(Vec::new()),
             state: std::marker::PhantomData,
         };
         let mut last_run: Option<Arc<RunInfo>> = None;
@@ -760,7 +773,13 @@ pub(crate) mod ordered {
                     }
                 };
                 while !shared.stopped() {
-                    let Some(item) = source()? else { break };
+                    let recycled = shared
+                        .events
+                        .lock()
+                        .ok()
+                        .and_then(|mut e| e.pop())
+                        .unwrap_or_default();
+                    let Some(item) = source(recycled)? else { break };
                     if last_run.as_ref().is_none_or(|r| !Arc::ptr_eq(r, &item.run)) {
                         last_run = Some(Arc::clone(&item.run));
                     }
