@@ -9,12 +9,29 @@ use std::sync::Arc;
 /// Lines longer than this are an error rather than an unbounded allocation.
 pub const MAX_LINE_LEN: usize = 64 << 20;
 
-/// Reads lines into one reused buffer; strips `\n` and every `\r` before it.
+/// The line buffer's size. Reads ask for at least [`READ_AT_LEAST`] bytes, as
+/// much as the input's `BufReader` holds, so that it hands them over without
+/// copying them into its own buffer first.
+const LINE_BUFFER: usize = 1 << 20;
+const READ_AT_LEAST: usize = crate::io::input::INPUT_BUFFER;
+
+/// Reads lines from a buffer of its own, filled in large reads; a line is a
+/// slice of that buffer, never copied (only a line that crosses the end of
+/// the buffer is moved to its start). Counts lines, bounds line length, can
+/// push one line back, strips `\n` and every `\r` before it.
 pub struct LineReader<R> {
     inner: R,
     buf: Vec<u8>,
+    /// Unread bytes are `buf[pos..end]`; `buf[pos..scanned]` holds no `\n`.
+    pos: usize,
+    end: usize,
+    scanned: usize,
+    /// The current line: `buf[line_start..line_end]`.
+    line_start: usize,
+    line_end: usize,
     line: u64,
     pushed_back: bool,
+    /// The inner reader is exhausted.
     eof: bool,
     terminated: bool,
     source: Arc<str>,
@@ -27,7 +44,12 @@ impl<R: BufRead> LineReader<R> {
     pub fn new(inner: R, source: impl Into<Arc<str>>) -> Self {
         LineReader {
             inner,
-            buf: Vec::with_capacity(256),
+            buf: Vec::new(),
+            pos: 0,
+            end: 0,
+            scanned: 0,
+            line_start: 0,
+            line_end: 0,
             line: 0,
             pushed_back: false,
             eof: false,
@@ -87,62 +109,103 @@ impl<R: BufRead> LineReader<R> {
 
     /// The current line (the one last returned).
     pub fn current(&self) -> &[u8] {
-        &self.buf
+        &self.buf[self.line_start..self.line_end]
     }
 
     /// The next line without its line end, or `None` at the end of input.
     pub fn next_line(&mut self) -> Result<Option<&[u8]>> {
         if self.pushed_back {
             self.pushed_back = false;
-            return Ok(Some(&self.buf));
+            return Ok(Some(&self.buf[self.line_start..self.line_end]));
         }
-        if self.eof {
-            return Ok(None);
-        }
-        self.buf.clear();
-        let mut any = false;
         loop {
-            let available = match self.inner.fill_buf() {
-                Ok(b) => b,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                Err(e) => return Err(self.io_error(e)),
-            };
-            if available.is_empty() {
-                if !any {
-                    self.eof = true;
+            if let Some(i) = memchr::memchr(b'\n', &self.buf[self.scanned..self.end]) {
+                let stop = self.scanned + i;
+                if stop - self.pos > MAX_LINE_LEN {
+                    return Err(self.too_long());
+                }
+                self.terminated = true;
+                return Ok(Some(self.take_line(stop, stop + 1)));
+            }
+            self.scanned = self.end;
+            if self.eof {
+                if self.pos == self.end {
+                    self.line_start = self.end;
+                    self.line_end = self.end;
                     return Ok(None);
                 }
-                self.eof = true;
+                // a last line without a line end
+                if self.end - self.pos > MAX_LINE_LEN {
+                    return Err(self.too_long());
+                }
                 self.terminated = false;
-                break;
+                return Ok(Some(self.take_line(self.end, self.end)));
             }
-            any = true;
-            match memchr::memchr(b'\n', available) {
-                Some(i) => {
-                    self.buf.extend_from_slice(&available[..i]);
-                    self.inner.consume(i + 1);
-                    self.terminated = true;
-                    break;
-                }
-                None => {
-                    let n = available.len();
-                    self.buf.extend_from_slice(available);
-                    self.inner.consume(n);
-                }
+            if self.end - self.pos > MAX_LINE_LEN {
+                return Err(self.too_long());
             }
-            if self.buf.len() > MAX_LINE_LEN {
-                self.line += 1;
-                return Err(self.error(format!("line longer than {} MiB", MAX_LINE_LEN >> 20)));
-            }
+            self.fill()?;
         }
+    }
+
+    fn too_long(&mut self) -> Error {
+        self.line += 1;
+        self.error(format!("line longer than {} MiB", MAX_LINE_LEN >> 20))
+    }
+
+    /// The line `buf[pos..stop]` (every `\r` before its end stripped); the
+    /// next one starts at `next`.
+    fn take_line(&mut self, stop: usize, next: usize) -> &[u8] {
         // Every \r before the \n belongs to the line end: CRLF, and the \r\r\n of files
         // converted twice. Stripping only one left a \r in text kept verbatim (LHE headers),
         // which the writers' \n line ends then turned into a shorter line on every pass.
-        while self.buf.last() == Some(&b'\r') {
-            self.buf.pop();
+        let start = self.pos;
+        let mut stop = stop;
+        while stop > start && self.buf[stop - 1] == b'\r' {
+            stop -= 1;
         }
+        self.line_start = start;
+        self.line_end = stop;
+        self.pos = next;
+        self.scanned = next;
         self.line += 1;
-        Ok(Some(&self.buf))
+        &self.buf[start..stop]
+    }
+
+    /// Read more input behind the unread bytes (moved to the front first).
+    fn fill(&mut self) -> Result<()> {
+        if self.buf.is_empty() {
+            self.buf = vec![0; LINE_BUFFER];
+        }
+        if self.pos > 0 {
+            self.buf.copy_within(self.pos..self.end, 0);
+            self.end -= self.pos;
+            self.scanned -= self.pos;
+            self.pos = 0;
+            // the current line was there: it is no longer needed (push_back
+            // only repeats a line before the next read)
+            self.line_start = 0;
+            self.line_end = 0;
+        }
+        if self.buf.len() - self.end < READ_AT_LEAST {
+            // a line longer than the buffer: a larger one
+            let len = (self.buf.len() * 2).max(self.end + READ_AT_LEAST);
+            self.buf.resize(len, 0);
+        }
+        loop {
+            match self.inner.read(&mut self.buf[self.end..]) {
+                Ok(0) => {
+                    self.eof = true;
+                    return Ok(());
+                }
+                Ok(n) => {
+                    self.end += n;
+                    return Ok(());
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(self.io_error(e)),
+            }
+        }
     }
 
     fn io_error(&self, e: std::io::Error) -> Error {
@@ -157,14 +220,19 @@ impl<R: BufRead> LineReader<R> {
         }
     }
 
-    /// The underlying reader.
+    /// The underlying reader (bytes already read into the line buffer are not in it).
     pub fn get_ref(&self) -> &R {
         &self.inner
     }
 
-    /// Give back the underlying reader.
-    pub fn into_inner(self) -> R {
-        self.inner
+    /// Give back the underlying reader, with the bytes read ahead but not yet
+    /// returned as lines in front of it.
+    pub fn into_inner(self) -> std::io::Chain<std::io::Cursor<Vec<u8>>, R> {
+        use std::io::Read;
+        let mut rest = self.buf;
+        rest.truncate(self.end);
+        rest.drain(..self.pos);
+        std::io::Cursor::new(rest).chain(self.inner)
     }
 }
 
@@ -418,6 +486,66 @@ mod tests {
         assert!(!r.line_terminated());
         assert_eq!(r.line_number(), 4);
         assert!(r.next_line().unwrap().is_none());
+    }
+
+    /// Delivers its bytes a few at a time, as a pipe may.
+    struct Trickle<'a>(&'a [u8], usize);
+    impl std::io::Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            let n = self.1.min(out.len()).min(self.0.len());
+            out[..n].copy_from_slice(&self.0[..n]);
+            self.0 = &self.0[n..];
+            Ok(n)
+        }
+    }
+
+    /// Lines of every length around the buffer's size (moved to its front,
+    /// grown past it), from reads of every size: each one comes back whole,
+    /// numbered, pushed back on request, and `into_inner` gives the rest.
+    #[test]
+    fn lines_across_reads_and_buffer_ends() {
+        let mut text = Vec::new();
+        let mut want = Vec::new();
+        for (i, len) in [
+            0,
+            1,
+            7,
+            LINE_BUFFER - 3,
+            5,
+            LINE_BUFFER + 11,
+            2,
+            3 * LINE_BUFFER,
+            9,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let line: Vec<u8> = (0..len).map(|k| b'a' + ((i + k) % 26) as u8).collect();
+            text.extend_from_slice(&line);
+            text.extend_from_slice(if i % 2 == 0 { b"\n" } else { b"\r\n" });
+            want.push(line);
+        }
+        text.extend_from_slice(b"tail");
+        want.push(b"tail".to_vec());
+        for step in [1, 3, 4096, 1 << 30] {
+            let mut r = LineReader::new(std::io::BufReader::new(Trickle(&text, step)), "t");
+            for (n, w) in want.iter().enumerate() {
+                let got = r.next_line().unwrap().unwrap().to_vec();
+                assert!(got == *w, "step {step}: line {} ({} bytes)", n + 1, w.len());
+                assert_eq!(r.line_number(), n as u64 + 1);
+                r.push_back();
+                assert!(r.next_line().unwrap().unwrap() == &w[..]);
+                assert!(r.current() == &w[..]);
+            }
+            assert!(!r.line_terminated());
+            assert!(r.next_line().unwrap().is_none());
+            assert!(r.current().is_empty());
+        }
+        let mut r = LineReader::new(&b"one\ntwo\nthree"[..], "t");
+        r.next_line().unwrap();
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut r.into_inner(), &mut rest).unwrap();
+        assert_eq!(rest, "two\nthree");
     }
 
     #[test]

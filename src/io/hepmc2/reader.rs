@@ -149,8 +149,9 @@ impl<R: BufRead> Reader<R> {
         self.lines.get_ref()
     }
 
-    /// Give back the underlying reader.
-    pub fn into_inner(self) -> R {
+    /// Give back the underlying reader, with the bytes read ahead but not
+    /// yet parsed in front of it.
+    pub fn into_inner(self) -> std::io::Chain<std::io::Cursor<Vec<u8>>, R> {
         self.lines.into_inner()
     }
 
