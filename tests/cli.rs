@@ -827,6 +827,8 @@ fn a_closed_pipe_ends_quietly_with_status_0() {
         (CONVERT, vec![b, "-", "-q"]),
         (CONVERT, vec![b, "-"]),
         (CONVERT, vec![b, "-", "--to", "hepmc3", "--gzip"]),
+        (CONVERT, vec![b, "-", "--threads", "2"]),
+        (CONVERT, vec![b, "-", "--threads", "3", "--gzip"]),
         (MERGE, vec![p, "--efrac", "0.5", "-q"]),
         (MERGE, vec![p, "--efrac", "0.5"]),
         (MERGE, vec![p, "--efrac", "0.5", "--threads", "2"]),

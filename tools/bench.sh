@@ -9,6 +9,10 @@
 #   tools/bench.sh --quick             CI: 2 MB inputs, every tool once, checks only (no timings),
 #                                      then --threads 2 against --threads 1, byte for byte
 #
+#   tools/bench.sh --no-threads        without the thread-scaling table (tools/bench_threads.py)
+#
+# After the reading/writing table, the full run times quirk-merge and quirk-convert with
+# --threads 1 and 2 (tools/bench_threads.py) and prints those ratios too.
 # Other options go to the bench program (tools/bench/src/main.rs):
 #   --repeats N --workdir DIR --only hepmc2,hepmc3,lhe --no-python
 #   --hepmc-source FILE --lhe-source FILE
@@ -24,12 +28,18 @@ cd "$(dirname "$0")/.."
 quick=0
 have_hepmc=0
 have_lhe=0
+threads=1
+workdir=target/bench
+prev=""
 for a in "$@"; do
   case "$a" in
     --quick) quick=1 ;;
     --hepmc-source) have_hepmc=1 ;;
     --lhe-source) have_lhe=1 ;;
+    --no-threads) threads=0 ;;
   esac
+  [ "$prev" = --workdir ] && workdir=$a
+  prev=$a
 done
 
 corpus=""
@@ -86,7 +96,17 @@ fi
 
 # later options win: the user's --workdir overrides the default
 if [ "$quick" = 0 ]; then
-  exec "$bin" "${extra[@]}" "$@"
+  bench_args=()
+  for a in "$@"; do
+    [ "$a" = --no-threads ] || bench_args+=("$a")
+  done
+  "$bin" "${extra[@]}" "${bench_args[@]}"
+  if [ "$threads" = 1 ]; then
+    # --threads 1 against --threads 2 for quirk-merge and quirk-convert, on the inputs just built
+    cargo build --quiet --release --bins
+    python3 tools/bench_threads.py --workdir "$workdir"
+  fi
+  exit 0
 fi
 "$bin" "${extra[@]}" "$@"
 

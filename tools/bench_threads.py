@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""Thread scaling of quirk-merge and quirk-convert: each job with --threads 1
+and --threads 2, runs interleaved (1, 2, 1, 2, ...) so that a change of the
+machine's speed hits both alike; prints a markdown table of wall and CPU time
+(getrusage of the children) and the speed-up against the issue-5 target
+(>= 1.8x on 2 cores), by the best and by the median run.
+
+Beside it, the machine's own limit for the same work: two --threads 1 runs
+started together. On 2 idle cores they take as long as one; when they take
+longer, the machine (not the pipeline) is the bound.
+
+    tools/bench_threads.py [--repeats N] [--workdir DIR] [--bin DIR]
+
+Inputs: the fixtures (quirk_pairs_m1000.lhe repeated to 2000 events, the jets
+file recycled) and the HepMC2/LHE inputs of tools/bench.sh in the workdir
+(target/bench/bench.hepmc2, bench.lhe; jobs whose input is missing are left out
+with a notice).
+"""
+import argparse
+import os
+import resource
+import shlex
+import statistics
+import subprocess
+import sys
+import time
+
+TARGET = 1.8
+
+
+def timed(cmds):
+    """Run the commands together; wall time of the last to end and CPU of all."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    procs = [
+        subprocess.Popen(c, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        for c in cmds
+    ]
+    for c, p in zip(cmds, procs):
+        _, err = p.communicate()
+        if p.returncode != 0:
+            sys.exit(
+                f"bench_threads: {shlex.join(c)} failed ({p.returncode}): {err.decode()[-500:]}"
+            )
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
+    return wall, cpu
+
+
+def repeated_lhe(src, dst, times):
+    text = open(src).read()
+    a = text.index("<event>")
+    b = text.rindex("</event>") + len("</event>\n")
+    with open(dst, "w") as f:
+        f.write(text[:a] + text[a:b] * times + text[b:])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--workdir", default="target/bench")
+    ap.add_argument("--bin", default="target/release")
+    args = ap.parse_args()
+    os.makedirs(args.workdir, exist_ok=True)
+    merge = os.path.join(args.bin, "quirk-merge")
+    convert = os.path.join(args.bin, "quirk-convert")
+
+    jobs = []
+    prod, jets = "fixtures/quirk_pairs_m1000.lhe", "fixtures/scalar_m2000_gg.hepmc2.gz"
+    if os.path.exists(prod) and os.path.exists(jets):
+        prod2k = os.path.join(args.workdir, "pairs_2000.lhe")
+        repeated_lhe(prod, prod2k, 2)
+        jobs.append(
+            (
+                "quirk-merge 2000 events (E_frac 1, jets, HepMC2)",
+                [merge, prod2k, "--efrac", "1", "--jets", jets, "--recycle-jets", "-q", "-o", "/dev/null"],
+            )
+        )
+    else:
+        print("NOTICE: fixtures missing: quirk-merge left out", file=sys.stderr)
+    for name, src, dst, extra in [
+        ("quirk-convert HepMC2 -> HepMC3", "bench.hepmc2", "/dev/null", ["--to", "hepmc3"]),
+        ("quirk-convert LHE -> HepMC2", "bench.lhe", "/dev/null", ["--to", "hepmc2"]),
+        ("quirk-convert HepMC2 -> HepMC3.gz", "bench.hepmc2", "par.hepmc3.gz", []),
+    ]:
+        path = os.path.join(args.workdir, src)
+        if not os.path.exists(path):
+            print(f"NOTICE: {path} missing (run tools/bench.sh first): {name} left out", file=sys.stderr)
+            continue
+        out = dst if dst.startswith("/dev/") else os.path.join(args.workdir, dst)
+        jobs.append((f"{name} ({os.path.getsize(path) / 1e6:.0f} MB)", [convert, path, out] + extra))
+
+    print(f"\nThread scaling, {args.repeats} interleaved runs each (wall s, CPU s of all threads):\n")
+    print("| job | 1 thread best | median | CPU | 2 threads best | median | CPU | speed-up best | median | two 1-thread runs at once (limit) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    verdicts = []
+    for name, cmd in jobs:
+        runs = {1: [], 2: [], "pair": []}
+        for _ in range(args.repeats):
+            runs[1].append(timed([cmd + ["--threads", "1"]]))
+            runs[2].append(timed([cmd + ["--threads", "2"]]))
+        # the machine's limit: two independent single-thread runs together, twice
+        for _ in range(2):
+            runs["pair"].append(timed([cmd + ["--threads", "1"], cmd + ["--threads", "1"]]))
+        w1 = [w for w, _ in runs[1]]
+        w2 = [w for w, _ in runs[2]]
+        c1 = statistics.median(c for _, c in runs[1])
+        c2 = statistics.median(c for _, c in runs[2])
+        best = min(w1) / min(w2)
+        med = statistics.median(w1) / statistics.median(w2)
+        pair = min(w for w, _ in runs["pair"])
+        limit = 2 * min(w1) / pair
+        print(
+            f"| {name} | {min(w1):.3f} | {statistics.median(w1):.3f} | {c1:.2f} | {min(w2):.3f} | "
+            f"{statistics.median(w2):.3f} | {c2:.2f} | {best:.2f}x | {med:.2f}x | {limit:.2f}x |"
+        )
+        verdicts.append((name, best, med, limit))
+    print("\nTargets (issue 5): --threads 2 at least 1.8x faster than --threads 1:")
+    for name, best, med, limit in verdicts:
+        ok = "PASS" if med >= TARGET else "MISS"
+        print(f"- {name}: {med:.2f}x by the medians, {best:.2f}x by the best runs (machine limit {limit:.2f}x): {ok}")
+
+
+if __name__ == "__main__":
+    main()
