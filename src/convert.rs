@@ -259,6 +259,8 @@ fn convert_parallel(
         write: opts.write,
         threads: opts.threads,
         gzip: opts.gzip,
+        // about 1 MB of output a batch, whatever the size of the events
+        batch_particles: 8192,
     };
     let source = |mut event: Event| -> Result<Option<ordered::Item>> {
         loop {

@@ -318,6 +318,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
         write: job.write,
         threads: job.threads,
         gzip: false,
+        batch_particles: 0,
     };
     let mut progress = crate::cli::Progress::new(reader.size(), job.progress);
     let mut index: u64 = 0;
@@ -423,8 +424,13 @@ pub(crate) mod ordered {
     // (merged events are a few hundred kB each).
     const BATCH: usize = 8;
 
-    /// Input events kept for reuse: about what is in flight.
-    const EVENTS_KEPT: usize = 8 * BATCH;
+    /// At most this many events in a batch of small events (see [`OutputSpec::batch_particles`]).
+    const BATCH_MAX: usize = 4096;
+
+    /// Input events kept for reuse: about what is in flight, and at most
+    /// room for this many particles (~9 MB).
+    const EVENTS_KEPT: usize = 4 * BATCH_MAX;
+    const PARTICLES_KEPT: usize = 1 << 16;
 
     /// Where and how the pipeline writes.
     pub(crate) struct OutputSpec<'a> {
@@ -433,6 +439,11 @@ pub(crate) mod ordered {
         pub write: WriteOptions,
         pub threads: usize,
         pub gzip: bool,
+        /// 0: batches of [`BATCH`] events (work per event is large, as in a
+        /// merge). Otherwise a batch closes once its input events hold this many
+        /// particles: a batch of 8 LHE events is a few microseconds of work, and
+        /// handing it over would cost more than that.
+        pub batch_particles: usize,
     }
 
     /// One input event with its position, optional jets event, and the run
@@ -521,7 +532,8 @@ pub(crate) mod ordered {
         /// Set by the first error: nobody takes new work.
         stop: AtomicBool,
         /// Input events processed, for the reading thread to read into again.
-        events: Mutex<Vec<Event>>,
+        /// (and the particles they have room for, to bound the memory kept)
+        events: Mutex<(Vec<Event>, usize)>,
         state: std::marker::PhantomData<fn(&mut S)>,
     }
 
@@ -602,8 +614,10 @@ pub(crate) mod ordered {
             // the input events go back to the reading thread, allocations and all
             if let Ok(mut pool) = self.events.lock() {
                 for item in batch.items {
-                    if pool.len() < EVENTS_KEPT {
-                        pool.push(item.event);
+                    let room = item.event.particles.capacity();
+                    if pool.0.len() < EVENTS_KEPT && pool.1 + room <= PARTICLES_KEPT {
+                        pool.1 += room;
+                        pool.0.push(item.event);
                     }
                 }
             }
@@ -738,7 +752,7 @@ pub(crate) mod ordered {
             commit: &commit,
             header_done: AtomicBool::new(false),
             stop: AtomicBool::new(false),
-            events: Mutex::new(Vec::new()),
+            events: Mutex::new((Vec::new(), 0)),
             state: std::marker::PhantomData,
         };
         let mut last_run: Option<Arc<RunInfo>> = None;
@@ -757,6 +771,7 @@ pub(crate) mod ordered {
             let read_result = (|| -> Result<u64> {
                 let mut seq = 0u64;
                 let mut items = Vec::with_capacity(BATCH);
+                let mut particles = 0usize;
                 let hand_out = |items: Vec<Item>, seq: u64, local: &mut Local<S>| {
                     let batch = Batch { seq, items };
                     if threads == 1 {
@@ -777,14 +792,25 @@ pub(crate) mod ordered {
                         .events
                         .lock()
                         .ok()
-                        .and_then(|mut e| e.pop())
+                        .and_then(|mut e| {
+                            let ev = e.0.pop()?;
+                            e.1 -= ev.particles.capacity();
+                            Some(ev)
+                        })
                         .unwrap_or_default();
                     let Some(item) = source(recycled)? else { break };
                     if last_run.as_ref().is_none_or(|r| !Arc::ptr_eq(r, &item.run)) {
                         last_run = Some(Arc::clone(&item.run));
                     }
+                    particles += item.event.particles.len();
                     items.push(item);
-                    if items.len() == BATCH {
+                    let full = if spec.batch_particles == 0 {
+                        items.len() == BATCH
+                    } else {
+                        particles >= spec.batch_particles || items.len() == BATCH_MAX
+                    };
+                    if full {
+                        particles = 0;
                         let full = std::mem::replace(&mut items, Vec::with_capacity(BATCH));
                         hand_out(full, seq, &mut local);
                         seq += 1;

@@ -118,6 +118,57 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
     }
 }
 
+/// Inputs of many batches (a batch closes at 8192 input particles): the
+/// shipped fixtures and an LHE file of 5000 events, to every format.
+#[test]
+fn convert_output_of_many_batches_is_the_same_for_every_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let lhe = std::fs::read_to_string(fixtures.join("quirk_pairs_m1000.lhe")).unwrap();
+    let (a, b) = (
+        lhe.find("<event>").unwrap(),
+        lhe.rfind("</event>").unwrap() + 9,
+    );
+    let long = dir.path().join("pairs_5000.lhe");
+    std::fs::write(
+        &long,
+        format!("{}{}{}", &lhe[..a], lhe[a..b].repeat(5), &lhe[b..]),
+    )
+    .unwrap();
+    let inputs = [
+        fixtures.join("qcd_dijet.hepmc2.gz"),
+        fixtures.join("scalar_m2000_gg.hepmc2.gz"),
+        long,
+    ];
+    for input in &inputs {
+        let input = input.to_str().unwrap().to_string();
+        for to in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
+            let one = dir.path().join("one.out");
+            let opts = ConvertOptions {
+                to: Some(to),
+                ..Default::default()
+            };
+            let s1 = convert::convert(std::slice::from_ref(&input), one.to_str().unwrap(), &opts)
+                .unwrap();
+            for threads in [2, 3] {
+                let many = dir.path().join("many.out");
+                let o = ConvertOptions {
+                    to: Some(to),
+                    threads,
+                    ..Default::default()
+                };
+                let s = convert::convert(std::slice::from_ref(&input), many.to_str().unwrap(), &o)
+                    .unwrap();
+                assert_eq!(s.written, s1.written);
+                assert!(
+                    read(&one) == read(&many),
+                    "{input} to {to} with {threads} threads differs"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn convert_output_is_the_same_for_every_thread_count() {
     let Some(corpus) = common::corpus_dir() else {
