@@ -422,7 +422,7 @@ pub(crate) mod ordered {
 
     // Events per batch; with the queue bound below it caps the bytes in flight
     // (merged events are a few hundred kB each).
-    const BATCH: usize = 8;
+    const BATCH: usize = 4;
 
     /// At most this many events in a batch of small events (see [`OutputSpec::batch_particles`]).
     const BATCH_MAX: usize = 4096;
@@ -612,10 +612,12 @@ pub(crate) mod ordered {
                 }
             }
             // the input events go back to the reading thread, allocations and all
+            // (about as many as are in flight: the queue, one batch per thread, a few waiting)
+            let keep = (3 * self.spec.threads.max(1) * batch.items.len()).min(EVENTS_KEPT);
             if let Ok(mut pool) = self.events.lock() {
                 for item in batch.items {
                     let room = item.event.particles.capacity();
-                    if pool.0.len() < EVENTS_KEPT && pool.1 + room <= PARTICLES_KEPT {
+                    if pool.0.len() < keep && pool.1 + room <= PARTICLES_KEPT {
                         pool.1 += room;
                         pool.0.push(item.event);
                     }
@@ -690,7 +692,7 @@ pub(crate) mod ordered {
                 w.write_raw(&d.bytes)?;
             }
             if let Some(p) = c.pools.get_mut(d.owner) {
-                if p.len() < 4 {
+                if p.len() < 2 {
                     p.push(d.bytes);
                 }
             }
@@ -734,7 +736,7 @@ pub(crate) mod ordered {
     ) -> Result<()> {
         let threads = spec.threads.max(1);
         // Deep enough that the workers never starve while this thread processes a batch.
-        let (work_tx, work_rx) = sync_channel::<Batch>(2 * threads);
+        let (work_tx, work_rx) = sync_channel::<Batch>(threads);
         let queue = Mutex::new(work_rx);
         let account = Mutex::new(account);
         let commit = Mutex::new(Commit {

@@ -92,7 +92,7 @@ def main():
         jobs.append((f"{name} ({os.path.getsize(path) / 1e6:.0f} MB)", [convert, path, out] + extra))
 
     print(f"\nThread scaling, {args.repeats} interleaved runs each (wall s, CPU s of all threads):\n")
-    print("| job | 1 thread best | median | CPU | 2 threads best | median | CPU | speed-up best | median | two 1-thread runs at once (limit) |")
+    print("| job | 1 thread best | median | CPU | 2 threads best | median | CPU | speed-up best | median | two 1-thread runs at once (limit, medians) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     verdicts = []
     for name, cmd in jobs:
@@ -100,8 +100,8 @@ def main():
         for _ in range(args.repeats):
             runs[1].append(timed([cmd + ["--threads", "1"]]))
             runs[2].append(timed([cmd + ["--threads", "2"]]))
-        # the machine's limit: two independent single-thread runs together, twice
-        for _ in range(2):
+        # the machine's limit: two independent single-thread runs together
+        for _ in range(3):
             runs["pair"].append(timed([cmd + ["--threads", "1"], cmd + ["--threads", "1"]]))
         w1 = [w for w, _ in runs[1]]
         w2 = [w for w, _ in runs[2]]
@@ -109,8 +109,8 @@ def main():
         c2 = statistics.median(c for _, c in runs[2])
         best = min(w1) / min(w2)
         med = statistics.median(w1) / statistics.median(w2)
-        pair = min(w for w, _ in runs["pair"])
-        limit = 2 * min(w1) / pair
+        # two runs' work in the time of the pair, against one run's work in the median single run
+        limit = 2 * statistics.median(w1) / statistics.median(w for w, _ in runs["pair"])
         print(
             f"| {name} | {min(w1):.3f} | {statistics.median(w1):.3f} | {c1:.2f} | {min(w2):.3f} | "
             f"{statistics.median(w2):.3f} | {c2:.2f} | {best:.2f}x | {med:.2f}x | {limit:.2f}x |"
