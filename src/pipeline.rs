@@ -511,14 +511,23 @@ pub(crate) mod ordered {
     /// The in-order end of the pipeline, behind one lock: finished batches
     /// waiting for their turn, the output (opened with the first bytes), the
     /// accounting, written buffers for reuse, and the first error.
-    struct Commit<A> {
-        pending: BTreeMap<u64, Finished<A>>,
+    struct Commit<R, A> {
+        pending: BTreeMap<u64, Finished<R>>,
         next: u64,
         writer: Option<AnyWriter>,
         /// Written buffers by the thread that filled them: a thread gets its own
         /// back, still in its core's cache, not one the other core just wrote.
         pools: Vec<Vec<Vec<u8>>>,
+        account: A,
         error: Option<Error>,
+    }
+
+    /// Input events processed, for the reading thread to read into again, and
+    /// the particles they have room for (to bound the memory kept).
+    #[derive(Default)]
+    struct EventPool {
+        events: Vec<Event>,
+        particles: usize,
     }
 
     /// What every thread of the pipeline shares.
@@ -526,14 +535,11 @@ pub(crate) mod ordered {
         spec: &'a OutputSpec<'a>,
         process: &'a P,
         skippable: &'a K,
-        account: &'a Mutex<A>,
-        commit: &'a Mutex<Commit<R>>,
+        commit: &'a Mutex<Commit<R, A>>,
         header_done: AtomicBool,
         /// Set by the first error: nobody takes new work.
         stop: AtomicBool,
-        /// Input events processed, for the reading thread to read into again.
-        /// (and the particles they have room for, to bound the memory kept)
-        events: Mutex<(Vec<Event>, usize)>,
+        events: Mutex<EventPool>,
         state: std::marker::PhantomData<fn(&mut S)>,
     }
 
@@ -617,9 +623,9 @@ pub(crate) mod ordered {
             if let Ok(mut pool) = self.events.lock() {
                 for item in batch.items {
                     let room = item.event.particles.capacity();
-                    if pool.0.len() < keep && pool.1 + room <= PARTICLES_KEPT {
-                        pool.1 += room;
-                        pool.0.push(item.event);
+                    if pool.events.len() < keep && pool.particles + room <= PARTICLES_KEPT {
+                        pool.particles += room;
+                        pool.events.push(item.event);
                     }
                 }
             }
@@ -666,15 +672,9 @@ pub(crate) mod ordered {
             }
         }
 
-        fn write_one(&self, c: &mut Commit<R>, d: Finished<R>) -> Result<()> {
-            {
-                let mut account = self
-                    .account
-                    .lock()
-                    .map_err(|_| Error::Usage("internal: the accounting panicked".into()))?;
-                for o in d.outcomes {
-                    (*account)(o)?;
-                }
+        fn write_one(&self, c: &mut Commit<R, A>, d: Finished<R>) -> Result<()> {
+            for o in d.outcomes {
+                (c.account)(o)?;
             }
             if c.writer.is_none() && !d.bytes.is_empty() {
                 let spec = self.spec;
@@ -738,23 +738,22 @@ pub(crate) mod ordered {
         // Deep enough that the workers never starve while this thread processes a batch.
         let (work_tx, work_rx) = sync_channel::<Batch>(threads);
         let queue = Mutex::new(work_rx);
-        let account = Mutex::new(account);
         let commit = Mutex::new(Commit {
             pending: BTreeMap::new(),
             next: 0,
             writer: None,
             pools: vec![Vec::new(); threads],
+            account,
             error: None,
         });
         let shared = Shared {
             spec,
             process: &process,
             skippable: &skippable,
-            account: &account,
             commit: &commit,
             header_done: AtomicBool::new(false),
             stop: AtomicBool::new(false),
-            events: Mutex::new((Vec::new(), 0)),
+            events: Mutex::new(EventPool::default()),
             state: std::marker::PhantomData,
         };
         let mut last_run: Option<Arc<RunInfo>> = None;
@@ -794,16 +793,14 @@ pub(crate) mod ordered {
                         .events
                         .lock()
                         .ok()
-                        .and_then(|mut e| {
-                            let ev = e.0.pop()?;
-                            e.1 -= ev.particles.capacity();
+                        .and_then(|mut pool| {
+                            let ev = pool.events.pop()?;
+                            pool.particles -= ev.particles.capacity();
                             Some(ev)
                         })
                         .unwrap_or_default();
                     let Some(item) = source(recycled)? else { break };
-                    if last_run.as_ref().is_none_or(|r| !Arc::ptr_eq(r, &item.run)) {
-                        last_run = Some(Arc::clone(&item.run));
-                    }
+                    last_run = Some(Arc::clone(&item.run));
                     particles += item.event.particles.len();
                     items.push(item);
                     let full = if spec.batch_particles == 0 {

@@ -118,6 +118,38 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
     }
 }
 
+/// Convert `input` to `to` on one thread and on each of `threads`, asserting
+/// that every parallel output has the sequential one's bytes; the summaries
+/// (sequential, then one per thread count).
+fn convert_with_threads(
+    dir: &Path,
+    input: &str,
+    to: Format,
+    ext: &str,
+    threads: &[usize],
+) -> (convert::ConvertSummary, Vec<convert::ConvertSummary>) {
+    let run = |name: &str, threads: usize| {
+        let out = dir.join(format!("{name}.{ext}"));
+        let opts = ConvertOptions {
+            to: Some(to),
+            threads,
+            ..Default::default()
+        };
+        let s = convert::convert(&[input.to_string()], out.to_str().unwrap(), &opts).unwrap();
+        (s, read(&out))
+    };
+    let (one, bytes) = run("one", 0); // the default: sequential
+    let many = threads
+        .iter()
+        .map(|&t| {
+            let (s, b) = run("many", t);
+            assert!(b == bytes, "{input} to {to} with {t} threads differs");
+            s
+        })
+        .collect();
+    (one, many)
+}
+
 /// Inputs of many batches (a batch closes at 8192 input particles): the
 /// shipped fixtures and an LHE file of 5000 events, to every format.
 #[test]
@@ -143,27 +175,9 @@ fn convert_output_of_many_batches_is_the_same_for_every_thread_count() {
     for input in &inputs {
         let input = input.to_str().unwrap().to_string();
         for to in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
-            let one = dir.path().join("one.out");
-            let opts = ConvertOptions {
-                to: Some(to),
-                ..Default::default()
-            };
-            let s1 = convert::convert(std::slice::from_ref(&input), one.to_str().unwrap(), &opts)
-                .unwrap();
-            for threads in [2, 3] {
-                let many = dir.path().join("many.out");
-                let o = ConvertOptions {
-                    to: Some(to),
-                    threads,
-                    ..Default::default()
-                };
-                let s = convert::convert(std::slice::from_ref(&input), many.to_str().unwrap(), &o)
-                    .unwrap();
-                assert_eq!(s.written, s1.written);
-                assert!(
-                    read(&one) == read(&many),
-                    "{input} to {to} with {threads} threads differs"
-                );
+            let (one, many) = convert_with_threads(dir.path(), &input, to, "out", &[2, 3]);
+            for s in many {
+                assert_eq!(s.written, one.written);
             }
         }
     }
@@ -183,26 +197,9 @@ fn convert_output_is_the_same_for_every_thread_count() {
     ] {
         let input = corpus.join(rel).to_str().unwrap().to_string();
         for to in [Format::HepMC2, Format::HepMC3, Format::Lhe, Format::Jsonl] {
-            let one = dir.path().join("one.out.gz");
-            let opts = ConvertOptions {
-                to: Some(to),
-                ..Default::default()
-            };
-            convert::convert(std::slice::from_ref(&input), one.to_str().unwrap(), &opts).unwrap();
-            for threads in [2, 4] {
-                let many = dir.path().join("many.out.gz");
-                let o = ConvertOptions {
-                    to: Some(to),
-                    threads,
-                    ..Default::default()
-                };
-                let s = convert::convert(std::slice::from_ref(&input), many.to_str().unwrap(), &o)
-                    .unwrap();
+            let (_, many) = convert_with_threads(dir.path(), &input, to, "out.gz", &[2, 4]);
+            for s in many {
                 assert!(s.written > 0);
-                assert!(
-                    read(&one) == read(&many),
-                    "{rel} to {to} with {threads} threads differs"
-                );
             }
         }
     }
