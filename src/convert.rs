@@ -6,6 +6,8 @@ use crate::event::{Event, RunInfo};
 use crate::io::{self, AnyWriter, Format, Output, WriteOptions};
 use std::collections::BTreeMap;
 
+mod pieces;
+
 /// What to convert.
 #[derive(Debug, Clone, Default)]
 pub struct ConvertOptions {
@@ -243,6 +245,12 @@ fn convert_parallel(
     use std::sync::{Arc, Mutex};
     let format = output_format(output, opts.to)?;
     let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
+    if max_events.is_none() && pieces::applicable(inputs) {
+        // parsing in the workers too
+        let summary = pieces::convert(inputs, output, opts, format, skip)?;
+        check_accounting(&summary, opts)?;
+        return Ok(summary);
+    }
     let (mut run, combined_xs) = if inputs.len() > 1 {
         joined_run(inputs)?
     } else {

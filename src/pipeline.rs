@@ -455,6 +455,78 @@ pub(crate) mod ordered {
         pub run: Arc<RunInfo>,
     }
 
+    /// What the reading thread hands the pipeline.
+    pub(crate) enum Source<C, X> {
+        /// An event it read.
+        Item(Item),
+        /// Raw input for a worker to parse ([`Chunks`]) in the context
+        /// predicted for it: a batch of its own.
+        Chunk(C, X),
+        /// Wait until everything handed out so far is written (the reading
+        /// thread then knows the context the commits left, [`Chunks::committed`]).
+        Barrier,
+    }
+
+    /// Pieces of raw input that workers parse themselves. A piece is parsed in
+    /// the context the reading thread predicts for it (where it is in the
+    /// input, what the reader knows by then); the commit, which sees the
+    /// pieces in order, checks the prediction against the context the pieces
+    /// before it actually left, and parses the piece again on the committing
+    /// thread when they differ. So the bytes are those of parsing the input in
+    /// one go, however the prediction fared.
+    pub(crate) trait Chunks: Sync {
+        type Chunk: Send;
+        /// What parsing a chunk depends on and changes.
+        type Ctx: Send;
+        /// A thread's own state (readers, buffers).
+        type Local;
+        fn local(&self) -> Self::Local;
+        /// Parse `chunk` in `ctx`, handing each event to write to `emit`;
+        /// returns the context after it (as far as parsing went) and how it ended.
+        fn expand(
+            &self,
+            local: &mut Self::Local,
+            chunk: &mut Self::Chunk,
+            ctx: &Self::Ctx,
+            emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+        ) -> (Self::Ctx, Result<()>);
+        /// A chunk parsed in `assumed` left `after` (`ok`: without an error);
+        /// the chunks before it actually left `now`. The context after the
+        /// chunk, or `None` when parsing it in `now` may give other events or
+        /// errors (it is then parsed again).
+        fn rebase(&self, assumed: &Self::Ctx, after: &Self::Ctx, now: &Self::Ctx, ok: bool) -> Option<Self::Ctx>;
+        /// The commit accepted `ctx` as the context after the latest chunk.
+        fn committed(&self, ctx: &Self::Ctx);
+        /// The chunk is written: its buffers may be reused.
+        fn recycle(&self, chunk: Self::Chunk);
+    }
+
+    /// No chunks (every event is read by the reading thread).
+    pub(crate) struct NoChunks;
+
+    impl Chunks for NoChunks {
+        type Chunk = std::convert::Infallible;
+        type Ctx = ();
+        type Local = ();
+        fn local(&self) {}
+        fn expand(
+            &self,
+            _: &mut (),
+            chunk: &mut Self::Chunk,
+            _: &(),
+            _: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+        ) -> ((), Result<()>) {
+            match *chunk {}
+        }
+        fn rebase(&self, _: &(), _: &(), _: &(), _: bool) -> Option<()> {
+            Some(())
+        }
+        fn committed(&self, _: &()) {}
+        fn recycle(&self, chunk: Self::Chunk) {
+            match chunk {}
+        }
+    }
+
     /// What happened to an item, in input order.
     pub(crate) enum Outcome<R> {
         /// Processed and written, with the processing's report.
@@ -463,13 +535,16 @@ pub(crate) mod ordered {
         Skipped(u64, String),
     }
 
-    struct Batch {
+    struct Batch<C: Chunks> {
         seq: u64,
         items: Vec<Item>,
+        chunk: Option<(C::Chunk, C::Ctx)>,
     }
 
-    struct Finished<R> {
+    struct Finished<R, C: Chunks> {
         seq: u64,
+        /// The chunk parsed, the context assumed and the one it left.
+        chunk: Option<(C::Chunk, C::Ctx, C::Ctx)>,
         /// The thread that filled `bytes`.
         owner: usize,
         bytes: Vec<u8>,
@@ -511,8 +586,8 @@ pub(crate) mod ordered {
     /// The in-order end of the pipeline, behind one lock: finished batches
     /// waiting for their turn, the output (opened with the first bytes), the
     /// accounting, written buffers for reuse, and the first error.
-    struct Commit<R, A> {
-        pending: BTreeMap<u64, Finished<R>>,
+    struct Commit<R, A, C: Chunks> {
+        pending: BTreeMap<u64, Finished<R, C>>,
         next: u64,
         writer: Option<AnyWriter>,
         /// Written buffers by the thread that filled them: a thread gets its own
@@ -520,6 +595,8 @@ pub(crate) mod ordered {
         pools: Vec<Vec<Vec<u8>>>,
         account: A,
         error: Option<Error>,
+        /// The context the last chunk written left.
+        ctx: Option<C::Ctx>,
     }
 
     /// Input events processed, for the reading thread to read into again, and
@@ -531,11 +608,12 @@ pub(crate) mod ordered {
     }
 
     /// What every thread of the pipeline shares.
-    struct Shared<'a, S, R, A, P, K> {
+    struct Shared<'a, S, R, A, P, K, C: Chunks> {
         spec: &'a OutputSpec<'a>,
         process: &'a P,
         skippable: &'a K,
-        commit: &'a Mutex<Commit<R, A>>,
+        chunks: &'a C,
+        commit: &'a Mutex<Commit<R, A, C>>,
         header_done: AtomicBool,
         /// Set by the first error: nobody takes new work.
         stop: AtomicBool,
@@ -544,15 +622,16 @@ pub(crate) mod ordered {
     }
 
     /// One thread's state: the caller's (a merger) and a memory writer.
-    struct Local<S> {
+    struct Local<S, L> {
         id: usize,
         state: S,
         mem: AnyWriter,
         out: Event,
+        chunk: L,
     }
 
-    impl<S> Local<S> {
-        fn new(id: usize, state: S, spec: &OutputSpec) -> Result<Self> {
+    impl<S, L> Local<S, L> {
+        fn new(id: usize, state: S, chunk: L, spec: &OutputSpec) -> Result<Self> {
             let mut mem = AnyWriter::new(Output::memory(), spec.format, spec.write)?;
             mem.skip_header();
             Ok(Local {
@@ -560,15 +639,39 @@ pub(crate) mod ordered {
                 state,
                 mem,
                 out: Event::new(),
+                chunk,
             })
         }
     }
 
-    impl<S, R, A, P, K> Shared<'_, S, R, A, P, K>
+    /// Parse `chunk` in `ctx` and format its events into `mem` (with the
+    /// header a fresh writer puts first, when `want_header`).
+    fn expand_chunk<C: Chunks>(
+        chunks: &C,
+        local: &mut C::Local,
+        mem: &mut AnyWriter,
+        chunk: &mut C::Chunk,
+        ctx: &C::Ctx,
+        want_header: bool,
+        spec: &OutputSpec,
+    ) -> (C::Ctx, Option<Vec<u8>>, Option<Error>) {
+        let mut header = None;
+        let (after, result) = chunks.expand(local, chunk, ctx, &mut |ev, run| {
+            let h = format_event(mem, ev, run, want_header && header.is_none(), spec)?;
+            if h.is_some() {
+                header = h;
+            }
+            Ok(())
+        });
+        (after, header, result.err())
+    }
+
+    impl<S, R, A, P, K, C> Shared<'_, S, R, A, P, K, C>
     where
         A: FnMut(Outcome<R>) -> Result<()>,
         P: Fn(&mut S, &mut Item, &mut Event) -> Result<R>,
         K: Fn(&Error) -> bool,
+        C: Chunks,
     {
         fn stopped(&self) -> bool {
             self.stop.load(Ordering::Relaxed)
@@ -582,9 +685,48 @@ pub(crate) mod ordered {
             }
         }
 
+        /// The written buffer this thread gets to fill next, and the filled one.
+        fn swap_memory(&self, local: &mut Local<S, C::Local>) -> Vec<u8> {
+            let recycled = self
+                .commit
+                .lock()
+                .ok()
+                .and_then(|mut c| c.pools.get_mut(local.id).and_then(|p| p.pop()))
+                .unwrap_or_default();
+            local
+                .mem
+                .output_mut()
+                .map(|o| o.swap_memory(recycled))
+                .unwrap_or_default()
+        }
+
         /// Process a batch on this thread and commit it.
-        fn run_batch(&self, local: &mut Local<S>, mut batch: Batch) {
+        fn run_batch(&self, local: &mut Local<S, C::Local>, mut batch: Batch<C>) {
             let want_header = !self.header_done.load(Ordering::Relaxed);
+            if let Some((mut chunk, ctx)) = batch.chunk.take() {
+                let (after, header, failure) = expand_chunk(
+                    self.chunks,
+                    &mut local.chunk,
+                    &mut local.mem,
+                    &mut chunk,
+                    &ctx,
+                    want_header,
+                    self.spec,
+                );
+                let bytes = self.swap_memory(local);
+                return self.commit(
+                    local,
+                    Finished {
+                        seq: batch.seq,
+                        chunk: Some((chunk, ctx, after)),
+                        owner: local.id,
+                        bytes,
+                        outcomes: Vec::new(),
+                        failure,
+                        header,
+                    },
+                );
+            }
             let mut header = None;
             let mut outcomes = Vec::with_capacity(batch.items.len());
             let mut failure = None;
@@ -629,29 +771,23 @@ pub(crate) mod ordered {
                     }
                 }
             }
-            let recycled = self
-                .commit
-                .lock()
-                .ok()
-                .and_then(|mut c| c.pools.get_mut(local.id).and_then(|p| p.pop()))
-                .unwrap_or_default();
-            let bytes = local
-                .mem
-                .output_mut()
-                .map(|o| o.swap_memory(recycled))
-                .unwrap_or_default();
-            self.commit(Finished {
-                seq: batch.seq,
-                owner: local.id,
-                bytes,
-                outcomes,
-                failure,
-                header,
-            });
+            let bytes = self.swap_memory(local);
+            self.commit(
+                local,
+                Finished {
+                    seq: batch.seq,
+                    chunk: None,
+                    owner: local.id,
+                    bytes,
+                    outcomes,
+                    failure,
+                    header,
+                },
+            );
         }
 
         /// Queue a finished batch and write every batch that is now next in order.
-        fn commit(&self, done: Finished<R>) {
+        fn commit(&self, local: &mut Local<S, C::Local>, done: Finished<R, C>) {
             let Ok(mut guard) = self.commit.lock() else {
                 self.stop.store(true, Ordering::Relaxed);
                 return;
@@ -663,7 +799,7 @@ pub(crate) mod ordered {
             c.pending.insert(done.seq, done);
             while let Some(d) = c.pending.remove(&c.next) {
                 c.next += 1;
-                if let Err(e) = self.write_one(c, d) {
+                if let Err(e) = self.write_one(c, d, local) {
                     c.error = Some(e);
                     c.pending.clear();
                     self.stop.store(true, Ordering::Relaxed);
@@ -672,7 +808,51 @@ pub(crate) mod ordered {
             }
         }
 
-        fn write_one(&self, c: &mut Commit<R, A>, d: Finished<R>) -> Result<()> {
+        fn write_one(
+            &self,
+            c: &mut Commit<R, A, C>,
+            mut d: Finished<R, C>,
+            local: &mut Local<S, C::Local>,
+        ) -> Result<()> {
+            if let Some((mut chunk, assumed, after)) = d.chunk.take() {
+                let rebased = c
+                    .ctx
+                    .as_ref()
+                    .map(|now| self.chunks.rebase(&assumed, &after, now, d.failure.is_none()));
+                let after = match (&c.ctx, rebased) {
+                    (Some(now), Some(None)) => {
+                        if std::env::var_os("QM_DEBUG_REDO").is_some() { eprintln!("redo seq {}", d.seq); }
+                        // parsed in a context that turned out otherwise: again, in the right one
+                        // (into this thread's memory writer, empty between batches)
+                        let (after, header, failure) = expand_chunk(
+                            self.chunks,
+                            &mut local.chunk,
+                            &mut local.mem,
+                            &mut chunk,
+                            now,
+                            c.writer.is_none(),
+                            self.spec,
+                        );
+                        let redone = local
+                            .mem
+                            .output_mut()
+                            .map(|o| o.swap_memory(Vec::new()))
+                            .unwrap_or_default();
+                        d.owner = local.id;
+                        d.bytes = redone;
+                        d.header = header;
+                        d.failure = failure;
+                        after
+                    }
+                    (_, Some(Some(rebased))) => rebased,
+                    _ => after,
+                };
+                self.chunks.committed(&after);
+                c.ctx = Some(after);
+                self.chunks.recycle(chunk);
+            } else if !d.outcomes.is_empty() {
+                c.ctx = None;
+            }
             for o in d.outcomes {
                 (c.account)(o)?;
             }
@@ -702,8 +882,21 @@ pub(crate) mod ordered {
             }
         }
 
+        /// Wait until the batches before `seq` are written (or the run stopped).
+        /// The workers empty the queue meanwhile; this is rare (once or twice
+        /// an input), so a short sleep does.
+        fn wait_written(&self, seq: u64) {
+            while !self.stopped() {
+                match self.commit.lock() {
+                    Ok(c) if c.next < seq && c.error.is_none() => {}
+                    _ => return,
+                }
+                std::thread::sleep(std::time::Duration::from_micros(50));
+            }
+        }
+
         /// A worker thread: batches from the queue until it closes or the run stops.
-        fn work(&self, queue: &Mutex<Receiver<Batch>>, local: &mut Local<S>) {
+        fn work(&self, queue: &Mutex<Receiver<Batch<C>>>, local: &mut Local<S, C::Local>) {
             while !self.stopped() {
                 let batch = {
                     let Ok(guard) = queue.lock() else {
@@ -734,9 +927,34 @@ pub(crate) mod ordered {
         account: impl FnMut(Outcome<R>) -> Result<()> + Send,
         end_run: &Mutex<Option<Arc<RunInfo>>>,
     ) -> Result<()> {
+        run_chunked(
+            spec,
+            |ev| Ok(source(ev)?.map(Source::Item)),
+            make_state,
+            process,
+            skippable,
+            account,
+            &NoChunks,
+            end_run,
+        )
+    }
+
+    /// [`run`] where the source may also hand out raw [`Chunks`] for the
+    /// workers to parse, and barriers.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_chunked<S, R: Send, C: Chunks>(
+        spec: &OutputSpec,
+        mut source: impl FnMut(Event) -> Result<Option<Source<C::Chunk, C::Ctx>>>,
+        make_state: impl Fn() -> Result<S> + Sync,
+        process: impl Fn(&mut S, &mut Item, &mut Event) -> Result<R> + Sync,
+        skippable: impl Fn(&Error) -> bool + Sync,
+        account: impl FnMut(Outcome<R>) -> Result<()> + Send,
+        chunks: &C,
+        end_run: &Mutex<Option<Arc<RunInfo>>>,
+    ) -> Result<()> {
         let threads = spec.threads.max(1);
         // Deep enough that the workers never starve while this thread processes a batch.
-        let (work_tx, work_rx) = sync_channel::<Batch>(threads);
+        let (work_tx, work_rx) = sync_channel::<Batch<C>>(threads);
         let queue = Mutex::new(work_rx);
         let commit = Mutex::new(Commit {
             pending: BTreeMap::new(),
@@ -745,11 +963,13 @@ pub(crate) mod ordered {
             pools: vec![Vec::new(); threads],
             account,
             error: None,
+            ctx: None,
         });
         let shared = Shared {
             spec,
             process: &process,
             skippable: &skippable,
+            chunks,
             commit: &commit,
             header_done: AtomicBool::new(false),
             stop: AtomicBool::new(false),
@@ -762,19 +982,22 @@ pub(crate) mod ordered {
             for id in 1..threads {
                 let (shared, queue, make_state) = (&shared, &queue, &make_state);
                 workers.push(scope.spawn(move || {
-                    match make_state().and_then(|st| Local::new(id, st, spec)) {
+                    match make_state().and_then(|st| Local::new(id, st, chunks.local(), spec)) {
                         Ok(mut local) => shared.work(queue, &mut local),
                         Err(e) => shared.fail(e),
                     }
                 }));
             }
-            let mut local = Local::new(0, make_state()?, spec)?;
+            let mut local = Local::new(0, make_state()?, chunks.local(), spec)?;
             let read_result = (|| -> Result<u64> {
                 let mut seq = 0u64;
                 let mut items = Vec::with_capacity(BATCH);
                 let mut particles = 0usize;
-                let hand_out = |items: Vec<Item>, seq: u64, local: &mut Local<S>| {
-                    let batch = Batch { seq, items };
+                let hand_out = |items: Vec<Item>,
+                                chunk: Option<(C::Chunk, C::Ctx)>,
+                                seq: u64,
+                                local: &mut Local<S, C::Local>| {
+                    let batch = Batch { seq, items, chunk };
                     if threads == 1 {
                         // no worker: a queued batch would wait for the end, and every
                         // batch after it with it
@@ -799,7 +1022,28 @@ pub(crate) mod ordered {
                             Some(ev)
                         })
                         .unwrap_or_default();
-                    let Some(item) = source(recycled)? else { break };
+                    let item = match source(recycled)? {
+                        None => break,
+                        Some(Source::Item(item)) => item,
+                        Some(other) => {
+                            // what was read before goes first, in a batch of its own
+                            if !items.is_empty() {
+                                particles = 0;
+                                let full = std::mem::replace(&mut items, Vec::with_capacity(BATCH));
+                                hand_out(full, None, seq, &mut local);
+                                seq += 1;
+                            }
+                            match other {
+                                Source::Chunk(c, ctx) => {
+                                    hand_out(Vec::new(), Some((c, ctx)), seq, &mut local);
+                                    seq += 1;
+                                }
+                                Source::Barrier => shared.wait_written(seq),
+                                Source::Item(_) => unreachable!("handled above"),
+                            }
+                            continue;
+                        }
+                    };
                     last_run = Some(Arc::clone(&item.run));
                     particles += item.event.particles.len();
                     items.push(item);
@@ -811,12 +1055,12 @@ pub(crate) mod ordered {
                     if full {
                         particles = 0;
                         let full = std::mem::replace(&mut items, Vec::with_capacity(BATCH));
-                        hand_out(full, seq, &mut local);
+                        hand_out(full, None, seq, &mut local);
                         seq += 1;
                     }
                 }
                 if !items.is_empty() && !shared.stopped() {
-                    hand_out(items, seq, &mut local);
+                    hand_out(items, None, seq, &mut local);
                     seq += 1;
                 }
                 Ok(seq)

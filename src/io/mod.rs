@@ -22,6 +22,7 @@ pub mod jsonl;
 pub mod lhe;
 pub mod output;
 pub mod pow10_table;
+pub mod split;
 pub mod text;
 
 pub use float::FloatStyle;
@@ -61,7 +62,130 @@ enum ReaderKind {
     HepMC3(hepmc3::Reader<Box<dyn BufRead + Send>>),
 }
 
+/// A reader's state between events, from which readers of pieces of the
+/// same input start ([`Fragments`]); HepMC2 and LHE only.
+#[derive(Clone)]
+pub enum ReaderState {
+    /// HepMC2: the run information (the weight names of the latest `N` line).
+    HepMC2(RunInfo),
+    /// LHE: run information and weight slots.
+    Lhe(lhe::reader::Snapshot),
+}
+
+/// A reader of pieces of an input ([`split::Piece`]) in a [`ReaderState`].
+pub enum Fragments {
+    /// HepMC2.
+    HepMC2(hepmc2::Reader<std::io::Empty>),
+    /// LHE.
+    Lhe(Box<lhe::Reader<std::io::Empty>>),
+}
+
+impl Fragments {
+    /// A reader of pieces of the input `source` in `state`.
+    pub fn new(source: &str, state: &ReaderState) -> Self {
+        match state {
+            ReaderState::HepMC2(run) => Fragments::HepMC2(hepmc2::Reader::fragments(source, run.clone())),
+            ReaderState::Lhe(s) => Fragments::Lhe(Box::new(lhe::Reader::fragments(source, s))),
+        }
+    }
+
+    /// Read `bytes` next, `line` lines and `events` events into the input
+    /// (see [`hepmc2::Reader::reset_fragment`]).
+    pub fn reset(
+        &mut self,
+        bytes: Vec<u8>,
+        end: usize,
+        line: u64,
+        events: u64,
+        read_error: Option<std::io::Error>,
+    ) {
+        match self {
+            Fragments::HepMC2(r) => r.reset_fragment(bytes, end, line, events, read_error),
+            Fragments::Lhe(r) => r.reset_fragment(bytes, end, line, events, read_error),
+        }
+    }
+
+    /// Bytes of the current piece read so far.
+    pub fn consumed(&self) -> usize {
+        match self {
+            Fragments::HepMC2(r) => r.fragment_consumed(),
+            Fragments::Lhe(r) => r.fragment_consumed(),
+        }
+    }
+
+    /// The buffer of the last piece.
+    pub fn take(&mut self) -> Vec<u8> {
+        match self {
+            Fragments::HepMC2(r) => r.take_fragment(),
+            Fragments::Lhe(r) => r.take_fragment(),
+        }
+    }
+
+    /// Lines of the input read so far.
+    pub fn lines_consumed(&self) -> u64 {
+        match self {
+            Fragments::HepMC2(r) => r.lines_consumed(),
+            Fragments::Lhe(r) => r.lines_consumed(),
+        }
+    }
+
+    /// Changes whenever the weights known to the reader change.
+    pub fn names_generation(&self) -> u64 {
+        match self {
+            Fragments::HepMC2(r) => r.names_generation(),
+            Fragments::Lhe(r) => r.names_generation(),
+        }
+    }
+
+    /// The reader's run information.
+    pub fn run_info(&self) -> &RunInfo {
+        match self {
+            Fragments::HepMC2(r) => r.run_info(),
+            Fragments::Lhe(r) => r.run_info(),
+        }
+    }
+
+    /// The state later pieces start from.
+    pub fn state(&self) -> ReaderState {
+        match self {
+            Fragments::HepMC2(r) => ReaderState::HepMC2(r.run_info().clone()),
+            Fragments::Lhe(r) => ReaderState::Lhe(r.snapshot()),
+        }
+    }
+
+    /// Read the next event of the piece.
+    pub fn read_event(&mut self, event: &mut Event) -> Result<bool> {
+        match self {
+            Fragments::HepMC2(r) => r.read_event(event),
+            Fragments::Lhe(r) => r.read_event(event),
+        }
+    }
+}
+
 impl AnyReader {
+    /// For reading the rest in pieces: the state after what was read, the
+    /// lines read, how pieces start, and the rest of the input (`None` for
+    /// HepMC3, which is read on one thread).
+    pub fn into_pieces(
+        self,
+    ) -> Option<(ReaderState, u64, split::Boundary, Box<dyn std::io::Read + Send>)> {
+        match self.kind {
+            ReaderKind::HepMC2(r) => Some((
+                ReaderState::HepMC2(r.run_info().clone()),
+                r.lines_consumed(),
+                split::Boundary::HepMC2,
+                Box::new(r.into_inner()),
+            )),
+            ReaderKind::Lhe(r) => Some((
+                ReaderState::Lhe(r.snapshot()),
+                r.lines_consumed(),
+                split::Boundary::Lhe,
+                Box::new(r.into_inner()),
+            )),
+            ReaderKind::HepMC3(_) => None,
+        }
+    }
+
     /// Open a reader on an already opened input of known format.
     pub fn new(input: Input, format: Format) -> Result<AnyReader> {
         let name = input.name.clone();

@@ -37,6 +37,9 @@ pub struct LineReader<R> {
     source: Arc<str>,
     /// Event number used in error positions (set by the format reader).
     pub event: u64,
+    /// A read error met after the bytes in the buffer (fragments: see
+    /// [`LineReader::reset_fragment`]), raised where the input would raise it.
+    pending_error: Option<std::io::Error>,
 }
 
 impl<R: BufRead> LineReader<R> {
@@ -56,7 +59,59 @@ impl<R: BufRead> LineReader<R> {
             terminated: false,
             source: source.into(),
             event: 0,
+            pending_error: None,
         }
+    }
+
+    /// Read `bytes[..end]` (a piece of a larger input that starts at a line
+    /// start, `line` lines into it) instead of the inner reader, which is
+    /// not read again: lines are numbered from `line + 1`; after the last
+    /// byte comes `read_error` if there is one, as it would in the whole
+    /// input, else the end of input. The buffer is used as it is (no copy);
+    /// [`LineReader::take_fragment`] gives it back.
+    pub fn reset_fragment(
+        &mut self,
+        bytes: Vec<u8>,
+        end: usize,
+        line: u64,
+        read_error: Option<std::io::Error>,
+    ) {
+        debug_assert!(end <= bytes.len());
+        self.end = end.min(bytes.len());
+        self.buf = bytes;
+        self.pos = 0;
+        self.scanned = 0;
+        self.line_start = 0;
+        self.line_end = 0;
+        self.line = line;
+        self.pushed_back = false;
+        self.eof = true;
+        self.terminated = false;
+        self.pending_error = read_error;
+    }
+
+    /// The buffer of the last fragment, for reuse.
+    pub fn take_fragment(&mut self) -> Vec<u8> {
+        self.end = 0;
+        self.pos = 0;
+        self.scanned = 0;
+        self.line_start = 0;
+        self.line_end = 0;
+        std::mem::take(&mut self.buf)
+    }
+
+    /// Bytes of the buffer taken by the lines returned so far and not pushed back.
+    pub fn bytes_consumed(&self) -> usize {
+        if self.pushed_back {
+            self.line_start
+        } else {
+            self.pos
+        }
+    }
+
+    /// Lines returned so far and not pushed back.
+    pub fn lines_consumed(&self) -> u64 {
+        self.line - u64::from(self.pushed_back)
     }
 
     /// The name of the input.
@@ -128,6 +183,9 @@ impl<R: BufRead> LineReader<R> {
                 return Ok(Some(self.take_line(stop, stop + 1)));
             }
             self.scanned = self.end;
+            if let Some(e) = self.pending_error.take() {
+                return Err(self.io_error(e));
+            }
             if self.eof {
                 if self.pos == self.end {
                     self.line_start = self.end;
@@ -226,12 +284,12 @@ impl<R: BufRead> LineReader<R> {
     }
 
     /// Give back the underlying reader, with the bytes read ahead but not yet
-    /// returned as lines in front of it.
+    /// returned as lines (a line pushed back included) in front of it.
     pub fn into_inner(self) -> std::io::Chain<std::io::Cursor<Vec<u8>>, R> {
         use std::io::Read;
         let mut rest = self.buf;
         rest.truncate(self.end);
-        rest.drain(..self.pos);
+        rest.drain(..if self.pushed_back { self.line_start } else { self.pos });
         std::io::Cursor::new(rest).chain(self.inner)
     }
 }

@@ -48,6 +48,8 @@ pub struct Reader<R> {
     events_read: u64,
     scratch: Box<Scratch>,
     unresolved: u64,
+    /// Changes of the weight names by `N` lines (see [`Reader::names_generation`]).
+    names_generation: u64,
 }
 
 /// Buffers reused from event to event (boxed: keeps [`crate::io::AnyReader`] small).
@@ -73,13 +75,27 @@ struct EventCounts {
     e_line: u64,
 }
 
+impl Reader<std::io::Empty> {
+    /// A reader of pieces of an input ([`Reader::reset_fragment`]) whose
+    /// header and earlier events left `run`.
+    pub fn fragments(source: &str, run: RunInfo) -> Self {
+        Self::without_header(std::io::empty(), source, run)
+    }
+}
+
 impl<R: BufRead> Reader<R> {
     /// Read the header of `inner` (up to `HepMC::IO_GenEvent-START_EVENT_LISTING`);
     /// `source` names the input in errors.
     pub fn new(inner: R, source: &str) -> Result<Self> {
-        let mut reader = Reader {
+        let mut reader = Self::without_header(inner, source, RunInfo::default());
+        reader.read_header()?;
+        Ok(reader)
+    }
+
+    fn without_header(inner: R, source: &str, run: RunInfo) -> Self {
+        Reader {
             lines: LineReader::new(inner, source),
-            run: RunInfo::default(),
+            run,
             events_read: 0,
             scratch: Box::new(Scratch {
                 vertex_barcodes: BarcodeMap::new(-1),
@@ -88,9 +104,54 @@ impl<R: BufRead> Reader<R> {
                 name_buf: Vec::new(),
             }),
             unresolved: 0,
-        };
-        reader.read_header()?;
-        Ok(reader)
+            names_generation: 0,
+        }
+    }
+
+    /// Counts the changes of [`RunInfo::weight_names`] made by `N` lines:
+    /// equal before and after an event when it left them as they were.
+    pub fn names_generation(&self) -> u64 {
+        self.names_generation
+    }
+
+    /// Bytes of the current piece read so far (see [`Reader::reset_fragment`]).
+    pub fn fragment_consumed(&self) -> usize {
+        self.lines.bytes_consumed()
+    }
+
+    /// Lines read so far, a line pushed back not counted (where the bytes of
+    /// [`Reader::into_inner`] start).
+    pub fn lines_consumed(&self) -> u64 {
+        self.lines.lines_consumed()
+    }
+
+    /// Events read so far.
+    pub fn events_read(&self) -> u64 {
+        self.events_read
+    }
+
+    /// Read the piece `bytes[..end]` of an input next: it starts at an event's `E`
+    /// line (or a listing marker), `line` lines and `events` events into the
+    /// input, with `self`'s run information in force; `read_error` is what
+    /// the input raised after these bytes. Lines and events are numbered as
+    /// in the whole input, so the events and errors are those of reading it
+    /// from the start.
+    pub fn reset_fragment(
+        &mut self,
+        bytes: Vec<u8>,
+        end: usize,
+        line: u64,
+        events: u64,
+        read_error: Option<std::io::Error>,
+    ) {
+        self.lines.reset_fragment(bytes, end, line, read_error);
+        self.lines.event = events;
+        self.events_read = events;
+    }
+
+    /// The buffer of the last fragment, for reuse.
+    pub fn take_fragment(&mut self) -> Vec<u8> {
+        self.lines.take_fragment()
     }
 
     fn read_header(&mut self) -> Result<()> {
@@ -353,7 +414,8 @@ impl<R: BufRead> Reader<R> {
                             &mut c,
                             &mut self.run.weight_names,
                             &mut self.scratch.name_buf,
-                        ),
+                        )
+                        .map(|changed| self.names_generation += u64::from(changed)),
                         b'U' => parse_u_line(&mut c, event),
                         b'C' => parse_c_line(&mut c).map(|(value, error)| {
                             let mut xs = spare_xs.take().unwrap_or_default();
@@ -789,13 +851,15 @@ fn parse_e_line(c: &mut Cursor<'_>, event: &mut Event) -> Result<EventCounts, Fa
     })
 }
 
-/// Parse `N n "name" ..` into `names`, reusing the strings already there.
+/// Parse `N n "name" ..` into `names`, reusing the strings already there;
+/// true when that changed them.
 fn parse_n_line(
     c: &mut Cursor<'_>,
     names: &mut Vec<String>,
     buf: &mut Vec<u8>,
-) -> Result<(), Fail> {
+) -> Result<bool, Fail> {
     let n = c.count("the number of weight names")?;
+    let mut changed = false;
     let mut k = 0;
     while k < n {
         c.skip();
@@ -836,13 +900,20 @@ fn parse_n_line(
         }
         match names.get_mut(k) {
             Some(old) if old.as_bytes() == &buf[..] => {}
-            Some(old) => *old = String::from_utf8_lossy(buf).into_owned(),
-            None => names.push(String::from_utf8_lossy(buf).into_owned()),
+            Some(old) => {
+                *old = String::from_utf8_lossy(buf).into_owned();
+                changed = true;
+            }
+            None => {
+                names.push(String::from_utf8_lossy(buf).into_owned());
+                changed = true;
+            }
         }
         k += 1;
     }
+    changed |= names.len() > n;
     names.truncate(n);
-    c.end()
+    c.end().map(|()| changed)
 }
 
 fn parse_u_line(c: &mut Cursor<'_>, event: &mut Event) -> Result<(), Fail> {

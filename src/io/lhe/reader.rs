@@ -123,6 +123,7 @@ pub struct Reader<R> {
 }
 
 /// Everything of the reader but its line source (so that lines can be borrowed while it changes).
+#[derive(Clone)]
 struct State {
     /// Weight id or name -> index into `RunInfo::weight_names` (never 0).
     weight_slots: HashMap<String, u32>,
@@ -141,6 +142,25 @@ struct State {
     positional: Vec<f64>,
     pool: Vec<String>,
     rest: Vec<u8>,
+}
+
+/// The state of a [`Reader`] between two events ([`Reader::snapshot`]).
+#[derive(Clone)]
+pub struct Snapshot {
+    run: RunInfo,
+    state: Box<State>,
+}
+
+impl Reader<std::io::Empty> {
+    /// A reader of pieces of an input ([`Reader::reset_fragment`]) in the
+    /// state another reader of it was in.
+    pub fn fragments(source: &str, snapshot: &Snapshot) -> Self {
+        Reader {
+            lines: LineReader::new(std::io::empty(), source),
+            run: snapshot.run.clone(),
+            state: snapshot.state.clone(),
+        }
+    }
 }
 
 impl<R: BufRead> Reader<R> {
@@ -200,6 +220,66 @@ impl<R: BufRead> Reader<R> {
                 rest: Vec::new(),
             }),
         })
+    }
+
+    /// What later events are read with: the run information and the weight
+    /// slots (see [`Reader::fragments`]).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            run: self.run.clone(),
+            state: self.state.clone(),
+        }
+    }
+
+    /// Grows whenever the weights known to the reader change (a name met for
+    /// the first time, a new positional slot): equal before and after an
+    /// event that left them as they were.
+    pub fn names_generation(&self) -> u64 {
+        self.run.weight_names.len() as u64 + ((self.state.positional_slots.len() as u64) << 32)
+    }
+
+    /// Bytes of the current piece read so far (see [`Reader::reset_fragment`]).
+    pub fn fragment_consumed(&self) -> usize {
+        self.lines.bytes_consumed()
+    }
+
+    /// Lines read so far (where the bytes of [`Reader::into_inner`] start).
+    pub fn lines_consumed(&self) -> u64 {
+        self.lines.lines_consumed()
+    }
+
+    /// Events read so far.
+    pub fn events_read(&self) -> u64 {
+        self.state.events
+    }
+
+    /// Give back the underlying reader, with the bytes read ahead but not
+    /// yet parsed in front of it.
+    pub fn into_inner(self) -> std::io::Chain<std::io::Cursor<Vec<u8>>, R> {
+        self.lines.into_inner()
+    }
+
+    /// Read the piece `bytes[..end]` of an input next: it starts at a line start
+    /// between events, `line` lines and `events` events into the input;
+    /// `read_error` is what the input raised after these bytes. Lines and
+    /// events are numbered as in the whole input.
+    pub fn reset_fragment(
+        &mut self,
+        bytes: Vec<u8>,
+        end: usize,
+        line: u64,
+        events: u64,
+        read_error: Option<std::io::Error>,
+    ) {
+        self.lines.reset_fragment(bytes, end, line, read_error);
+        self.lines.event = events;
+        self.state.events = events;
+        self.state.done = false;
+    }
+
+    /// The buffer of the last fragment, for reuse.
+    pub fn take_fragment(&mut self) -> Vec<u8> {
+        self.lines.take_fragment()
     }
 
     /// Run information: complete after [`Reader::new`], except that weight names met for the first

@@ -1,0 +1,408 @@
+//! `quirk-convert --threads N` on HepMC2 and LHE inputs: the reading thread
+//! only cuts the input into pieces of whole events ([`io::split`]); the
+//! workers parse and format them. Parsing is most of a conversion's work, so
+//! it has to be spread over the threads for them to pay off.
+//!
+//! A piece is parsed in the context predicted for it by the reading thread
+//! (its position in the input, the weight names known by then). The commit
+//! sees the pieces in input order and checks each prediction against the
+//! context the pieces before it left; a piece parsed in a context that
+//! turned out otherwise (an event that met a new weight name, an event line
+//! the splitter did not count) is parsed again before it is written. The
+//! output, the errors and their positions are those of the sequential
+//! conversion.
+
+use super::{prepare_event, update_run, ConvertOptions, ConvertSummary};
+use crate::error::{Error, Position, Result};
+use crate::event::{Event, RunInfo};
+use crate::io::split::{Piece, Splitter};
+use crate::io::{self, Format, Fragments, ReaderState};
+use crate::pipeline::ordered;
+use std::sync::{Arc, Mutex};
+
+/// Bytes per piece: about 1 MB of output, a millisecond or two of parsing.
+const PIECE_BYTES: usize = 1 << 20;
+
+/// True when every input can be read in pieces (HepMC2 or LHE files, not
+/// standard input, which the format check would consume).
+pub(super) fn applicable(inputs: &[String]) -> bool {
+    !inputs.is_empty()
+        && inputs.iter().all(|path| {
+            path != "-"
+                && io::input::open_detect(path)
+                    .is_ok_and(|(_, f)| matches!(f, Format::HepMC2 | Format::Lhe))
+        })
+}
+
+/// What pieces are parsed with: the reader's state, and the run information
+/// written with the events (`None` before the first event written).
+struct Known {
+    reader: ReaderState,
+    run: Option<Arc<RunInfo>>,
+}
+
+/// Where a piece is and what is known there.
+#[derive(Clone)]
+struct Ctx {
+    input: usize,
+    /// Lines of this input before the piece.
+    line: u64,
+    /// Changes of `known` within this input.
+    version: u64,
+    /// Events of this input before the piece.
+    events: u64,
+    /// Events of all inputs before it, and of them written.
+    read: u64,
+    written: u64,
+    /// Events still to pass over (`--skip`).
+    skip_left: u64,
+    known: Arc<Known>,
+}
+
+
+struct Chunk {
+    piece: Piece,
+    /// The read error after the piece, kept to raise it again when the piece is parsed again.
+    read_error: Option<(std::io::ErrorKind, String)>,
+}
+
+/// A thread's reader of pieces, for the (input, version) it was made for.
+struct Local {
+    reader: Option<((usize, u64), Fragments)>,
+    event: Event,
+}
+
+struct Pieces<'a> {
+    inputs: &'a [String],
+    combined_xs: Option<(f64, f64)>,
+    renumber: bool,
+    /// Per input: event positions are in the events written (LHE numbers
+    /// its events by position), not only in error messages.
+    numbered: Vec<bool>,
+    /// The context the last piece written left.
+    latest: Mutex<Option<Ctx>>,
+    end_run: &'a Mutex<Option<Arc<RunInfo>>>,
+    spare: Mutex<Vec<Vec<u8>>>,
+}
+
+impl Pieces<'_> {
+    fn parse(
+        &self,
+        local: &mut Local,
+        chunk: &mut Chunk,
+        at: &mut Ctx,
+        emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+    ) -> Result<()> {
+        let path = &self.inputs[at.input];
+        let key = (at.input, at.version);
+        let reader = match &mut local.reader {
+            Some((k, r)) if *k == key => r,
+            slot => &mut slot.insert((key, Fragments::new(path, &at.known.reader))).1,
+        };
+        let piece = &mut chunk.piece;
+        let read_error = chunk
+            .read_error
+            .as_ref()
+            .map(|(kind, m)| std::io::Error::new(*kind, m.clone()));
+        let bytes = std::mem::take(&mut piece.bytes);
+        reader.reset(bytes, piece.end, at.line, at.events, read_error);
+        let event = &mut local.event;
+        let result = (|| -> Result<()> {
+            loop {
+                if !piece.last && reader.consumed() >= piece.len {
+                    return Ok(());
+                }
+                let before = reader.names_generation();
+                if !reader.read_event(event)? {
+                    return Ok(());
+                }
+                at.events += 1;
+                at.read += 1;
+                if reader.names_generation() != before {
+                    // the reader's weights changed: later pieces start from here
+                    at.version += 1;
+                    at.known = Arc::new(Known {
+                        reader: reader.state(),
+                        run: at.known.run.clone(),
+                    });
+                }
+                if at.skip_left > 0 {
+                    at.skip_left -= 1;
+                    continue;
+                }
+                let known_names = at.known.run.as_ref().map(|r| &r.weight_names);
+                if known_names.is_none_or(|n| *n != reader.run_info().weight_names) {
+                    // what the sequential conversion does for every event (a no-op
+                    // when the names are those already known)
+                    let mut run = at.known.run.as_deref().cloned();
+                    update_run(&mut run, reader.run_info(), path)?;
+                    if run.as_ref() != at.known.run.as_deref() {
+                        at.version += 1;
+                        at.known = Arc::new(Known {
+                            reader: reader.state(),
+                            run: run.map(Arc::new),
+                        });
+                    }
+                }
+                prepare_event(event, self.combined_xs, self.renumber, at.written);
+                if let Some(run) = &at.known.run {
+                    emit(event, run)?;
+                }
+                at.written += 1;
+            }
+        })();
+        at.line = reader.lines_consumed();
+        piece.bytes = reader.take();
+        if result.is_ok() && piece.last && at.known.run.is_none() {
+            // nothing written from this input or before: the run is its reader's at its end
+            at.version += 1;
+            at.known = Arc::new(Known {
+                reader: reader.state(),
+                run: Some(Arc::new(reader.run_info().clone())),
+            });
+        }
+        if result.is_err() || at.version != key.1 {
+            // the reader is no longer in the state of `key`
+            local.reader = None;
+        }
+        result
+    }
+}
+
+impl ordered::Chunks for Pieces<'_> {
+    type Chunk = Chunk;
+    type Ctx = Ctx;
+    type Local = Local;
+
+    fn local(&self) -> Local {
+        Local {
+            reader: None,
+            event: Event::new(),
+        }
+    }
+
+    fn expand(
+        &self,
+        local: &mut Local,
+        chunk: &mut Chunk,
+        ctx: &Ctx,
+        emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+    ) -> (Ctx, Result<()>) {
+        let mut at = ctx.clone();
+        let result = self.parse(local, chunk, &mut at, emit);
+        (at, result)
+    }
+
+    fn rebase(&self, assumed: &Ctx, after: &Ctx, now: &Ctx, ok: bool) -> Option<Ctx> {
+        // the weights known, and which events are passed over
+        if (assumed.input, assumed.version, assumed.skip_left) != (now.input, now.version, now.skip_left) {
+            return None;
+        }
+        // positions: lines and events in errors, events in LHE event numbers
+        // (lines are never predicted: a piece that failed is parsed again)
+        if !ok && (assumed.line, assumed.events) != (now.line, now.events) {
+            return None;
+        }
+        if self.numbered[now.input] && assumed.events != now.events {
+            return None;
+        }
+        if self.renumber && assumed.written != now.written {
+            return None;
+        }
+        Some(Ctx {
+            line: now.line + (after.line - assumed.line),
+            events: now.events + (after.events - assumed.events),
+            read: now.read + (after.read - assumed.read),
+            written: now.written + (after.written - assumed.written),
+            ..after.clone()
+        })
+    }
+
+    fn committed(&self, ctx: &Ctx) {
+        if let Some(run) = &ctx.known.run {
+            if let Ok(mut g) = self.end_run.lock() {
+                if !g.as_ref().is_some_and(|r| Arc::ptr_eq(r, run)) {
+                    *g = Some(Arc::clone(run));
+                }
+            }
+        }
+        if let Ok(mut g) = self.latest.lock() {
+            *g = Some(ctx.clone());
+        }
+    }
+
+    fn recycle(&self, chunk: Chunk) {
+        if let Ok(mut s) = self.spare.lock() {
+            if s.len() < 8 {
+                s.push(chunk.piece.bytes);
+            }
+        }
+    }
+}
+
+/// The conversion of [`super::convert`] with `--threads N` when
+/// [`applicable`] and without `-n`/`--chunk`.
+pub(super) fn convert(
+    inputs: &[String],
+    output: &str,
+    opts: &ConvertOptions,
+    format: Format,
+    skip: u64,
+) -> Result<ConvertSummary> {
+    let (_, combined_xs) = if inputs.len() > 1 {
+        super::joined_run(inputs)?
+    } else {
+        (None, None)
+    };
+    let end_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
+    let numbered = inputs
+        .iter()
+        .map(|p| Ok(io::input::open_detect(p)?.1 == Format::Lhe))
+        .collect::<Result<Vec<bool>>>()?;
+    let pieces = Pieces {
+        inputs,
+        combined_xs,
+        renumber: opts.renumber,
+        numbered,
+        latest: Mutex::new(None),
+        end_run: &end_run,
+        spare: Mutex::new(Vec::new()),
+    };
+    let spec = ordered::OutputSpec {
+        path: output,
+        format,
+        write: opts.write,
+        threads: opts.threads,
+        gzip: opts.gzip,
+        batch_particles: 8192,
+    };
+    let mut opened = 0u64;
+    let mut next_input = 0usize;
+    let mut splitter: Option<Splitter> = None;
+    // the context predicted for the next piece
+    let mut next: Option<Ctx> = None;
+    let mut first_piece = false;
+    let mut waited_for_input = false;
+    let mut barrier = false;
+    let mut sync = false;
+    let source = |_: Event| -> Result<Option<ordered::Source<Chunk, Ctx>>> {
+        loop {
+            if std::mem::take(&mut barrier) {
+                sync = true;
+                return Ok(Some(ordered::Source::Barrier));
+            }
+            if std::mem::take(&mut sync) {
+                // after a barrier: what the commits left is exact
+                if let Some(c) = pieces.latest.lock().ok().and_then(|g| g.clone()) {
+                    next = Some(c);
+                }
+            }
+            let Some(split) = splitter.as_mut() else {
+                let Some(path) = inputs.get(next_input) else {
+                    return Ok(None);
+                };
+                if next_input > 0 && !std::mem::replace(&mut waited_for_input, true) {
+                    // the next input starts from the run the previous ones left
+                    barrier = true;
+                    continue;
+                }
+                waited_for_input = false;
+                let reader = io::open_reader(path)?;
+                opened += 1;
+                let (state, lines, boundary, rest) = reader.into_pieces().ok_or_else(|| {
+                    Error::Usage(format!("internal: {path} cannot be read in pieces"))
+                })?;
+                let before = next.as_ref();
+                next = Some(Ctx {
+                    input: next_input,
+                    line: lines,
+                    version: 0,
+                    events: 0,
+                    read: before.map_or(0, |c| c.read),
+                    written: before.map_or(0, |c| c.written),
+                    skip_left: before.map_or(skip, |c| c.skip_left),
+                    known: Arc::new(Known {
+                        reader: state,
+                        run: before.and_then(|c| c.known.run.clone()),
+                    }),
+                });
+                // events are predicted only where positions matter for more than errors
+                let count = pieces.numbered[next_input] || opts.renumber || skip > 0;
+                splitter = Some(Splitter::new(rest, boundary, count));
+                first_piece = true;
+                continue;
+            };
+            let spare = pieces
+                .spare
+                .lock()
+                .ok()
+                .and_then(|mut s| s.pop())
+                .unwrap_or_default();
+            // The first piece of an input is its first event alone: what it leaves
+            // (the run written, the weight names) is known exactly, through a
+            // barrier, before the other pieces are handed out.
+            let target = if first_piece { 1 } else { PIECE_BYTES };
+            let piece = split.next_piece(target, spare).map_err(|message| Error::Parse {
+                pos: Position {
+                    source: Arc::from(inputs[next_input].as_str()),
+                    line: 0,
+                    event: 0,
+                },
+                message,
+            })?;
+            let Some(mut piece) = piece else {
+                splitter = None;
+                next_input += 1;
+                continue;
+            };
+            let Some(ctx) = next.as_mut() else {
+                return Err(Error::Usage("internal: a piece without context".into()));
+            };
+            if let Some(latest) = pieces.latest.lock().ok().and_then(|g| g.clone()) {
+                // a weight name met meanwhile: the pieces from now on know it
+                if latest.input == ctx.input && latest.version > ctx.version {
+                    ctx.version = latest.version;
+                    ctx.known = latest.known;
+                }
+            }
+            let assumed = ctx.clone();
+            let passed = piece.events.min(ctx.skip_left);
+            ctx.skip_left -= passed;
+            ctx.events += piece.events;
+            ctx.read += piece.events;
+            ctx.written += piece.events - passed;
+            let read_error = piece.read_error.take().map(|e| (e.kind(), e.to_string()));
+            if std::mem::take(&mut first_piece) {
+                barrier = true;
+            }
+            return Ok(Some(ordered::Source::Chunk(
+                Chunk { piece, read_error },
+                assumed,
+            )));
+        }
+    };
+    // (no event is read on this thread: items never come)
+    let process = |_: &mut (), item: &mut ordered::Item, out: &mut Event| -> Result<()> {
+        std::mem::swap(out, &mut item.event);
+        Ok(())
+    };
+    ordered::run_chunked(
+        &spec,
+        source,
+        || Ok(()),
+        process,
+        |_| false,
+        |_: ordered::Outcome<()>| Ok(()),
+        &pieces,
+        &end_run,
+    )?;
+    let last = pieces.latest.lock().ok().and_then(|g| g.clone());
+    let (read, written) = last.map_or((0, 0), |c| (c.read, c.written));
+    Ok(ConvertSummary {
+        read,
+        written,
+        skipped: read - written,
+        inputs: opened,
+        stopped_early: false,
+    })
+}

@@ -1,0 +1,332 @@
+//! Cutting the events of a HepMC2 or LHE input into pieces of whole events,
+//! without parsing them, so that several threads can parse the pieces.
+//!
+//! A piece starts at an event's first line (`E ` in HepMC2; in LHE `<event`
+//! at a line start right after a line ending in `</event>`) and ends before
+//! the next piece's. Its bytes are followed by a copy of the next piece's
+//! first line, so that a reader of the piece sees what follows its last event
+//! exactly as a reader of the whole input would (a truncated HepMC2 event is
+//! reported at that `E` line, as it would be). Lines are not counted here
+//! (the readers of the pieces count them); the number of events of a piece,
+//! when asked for, is a prediction from its boundary lines (a reader of the
+//! piece counts them for certain).
+
+use memchr::memmem;
+use std::io::Read;
+
+/// How a split point is recognised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Boundary {
+    /// A line starting with `E `.
+    HepMC2,
+    /// A line starting with `<event` (then `>` or a blank), after a line ending in `</event>`.
+    Lhe,
+}
+
+/// No split point within this many bytes: the input cannot be split (an
+/// event that large, or event lines the splitter does not recognise).
+pub const MAX_PIECE: usize = 64 << 20;
+
+const READ_STEP: usize = 256 << 10;
+
+/// A piece of an input: whole events, then the next piece's first line.
+pub struct Piece {
+    /// The piece's bytes `bytes[..len]`, the next piece's first line
+    /// `bytes[len..end]`, then room (initialised, for reuse).
+    pub bytes: Vec<u8>,
+    /// Bytes of the piece's own lines.
+    pub len: usize,
+    /// End of the next piece's first line.
+    pub end: usize,
+    /// Events the piece holds, predicted from its boundary lines (0 unless counted).
+    pub events: u64,
+    /// The piece ends with the input (there is no next line after it).
+    pub last: bool,
+    /// What reading the input raised after the piece's bytes (last pieces only).
+    pub read_error: Option<std::io::Error>,
+}
+
+/// Cuts an input into [`Piece`]s.
+pub struct Splitter {
+    inner: Box<dyn Read + Send>,
+    boundary: Boundary,
+    /// Bytes read and not yet handed out, `carry[..filled]`; they start at
+    /// a line start. The rest of `carry` is initialised room for reads (it
+    /// is not zeroed again for every read).
+    carry: Vec<u8>,
+    filled: usize,
+    eof: bool,
+    error: Option<std::io::Error>,
+    done: bool,
+    count: bool,
+}
+
+impl Splitter {
+    /// Split what `inner` still holds (it starts at a line start); with
+    /// `count`, predict the events of each piece.
+    pub fn new(inner: Box<dyn Read + Send>, boundary: Boundary, count: bool) -> Self {
+        Splitter {
+            inner,
+            boundary,
+            carry: Vec::new(),
+            filled: 0,
+            eof: false,
+            error: None,
+            done: false,
+            count,
+        }
+    }
+
+    /// Read up to `n` more bytes into the carry; false at the end of input
+    /// (or at a read error, kept for the last piece).
+    fn read_more(&mut self, n: usize) -> bool {
+        if self.eof {
+            return false;
+        }
+        let old = self.filled;
+        if self.carry.len() < old + n {
+            self.carry.resize(old + n, 0);
+        }
+        loop {
+            match self.inner.read(&mut self.carry[old..old + n]) {
+                Ok(0) => {
+                    self.eof = true;
+                    return false;
+                }
+                Ok(k) => {
+                    self.filled += k;
+                    return true;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    self.eof = true;
+                    self.error = Some(e);
+                    return false;
+                }
+            }
+        }
+    }
+
+    /// The first split point at or after `from` (and after 0), if the carry shows one.
+    fn find_split(&self, from: usize) -> Option<usize> {
+        let needle: &[u8] = match self.boundary {
+            Boundary::HepMC2 => b"\nE ",
+            Boundary::Lhe => b"\n<event",
+        };
+        let carry = &self.carry[..self.filled];
+        let start = from.max(1) - 1;
+        if start >= carry.len() {
+            return None;
+        }
+        for i in memmem::find_iter(&carry[start..], needle) {
+            let at = start + i + 1;
+            if self.boundary == Boundary::HepMC2 {
+                return Some(at);
+            }
+            let after = at + needle.len() - 1;
+            let Some(&b) = carry.get(after) else {
+                return None; // the tag's next byte is not read yet
+            };
+            if !matches!(b, b'>' | b' ' | b'\t' | b'\r' | b'\n') {
+                continue;
+            }
+            let before = carry[..at - 1].trim_ascii_end();
+            if before.ends_with(b"</event>") {
+                return Some(at);
+            }
+        }
+        None
+    }
+
+    /// Events that start in `bytes` (a piece), by their first lines.
+    fn count_events(&self, bytes: &[u8]) -> u64 {
+        if !self.count {
+            return 0;
+        }
+        let (needle, at_start): (&[u8], bool) = match self.boundary {
+            Boundary::HepMC2 => (b"\nE ", bytes.starts_with(b"E ")),
+            Boundary::Lhe => (b"\n<event", is_event_tag(bytes)),
+        };
+        let mut n = u64::from(at_start);
+        for i in memmem::find_iter(bytes, needle) {
+            match self.boundary {
+                Boundary::HepMC2 => n += 1,
+                Boundary::Lhe => n += u64::from(is_event_tag(&bytes[i + 1..])),
+            }
+        }
+        n
+    }
+
+    /// The next piece of about `target` bytes or more (the buffer `spare` is
+    /// reused for what follows it); `None` after the last piece. An input
+    /// with no split point within [`MAX_PIECE`] bytes is an error (the
+    /// message says what was expected).
+    pub fn next_piece(
+        &mut self,
+        target: usize,
+        mut spare: Vec<u8>,
+    ) -> std::result::Result<Option<Piece>, String> {
+        if self.done {
+            return Ok(None);
+        }
+        let mut from = target.max(1);
+        while self.filled < from && self.read_more(READ_STEP.max(from - self.filled)) {}
+        loop {
+            if let Some(at) = self.find_split(from) {
+                // the next piece's first line, complete
+                if let Some(nl) = memchr::memchr(b'\n', &self.carry[at..self.filled]) {
+                    let end = at + nl + 1;
+                    // what follows the piece starts the next carry (`spare` keeps its
+                    // initialised length: only growth is zeroed)
+                    let rest = self.filled - at;
+                    if spare.len() < rest {
+                        spare.resize(rest, 0);
+                    }
+                    spare[..rest].copy_from_slice(&self.carry[at..self.filled]);
+                    let bytes = std::mem::replace(&mut self.carry, spare);
+                    self.filled = rest;
+                    return Ok(Some(Piece {
+                        events: self.count_events(&bytes[..at]),
+                        bytes,
+                        len: at,
+                        end,
+                        last: false,
+                        read_error: None,
+                    }));
+                }
+                from = at; // found again once the rest of its line is read
+            } else {
+                // search again from a little before the bytes still to come
+                from = self.filled.saturating_sub(16).max(from);
+            }
+            if self.eof {
+                self.done = true;
+                let bytes = std::mem::take(&mut self.carry);
+                let end = std::mem::take(&mut self.filled);
+                return Ok(Some(Piece {
+                    events: self.count_events(&bytes[..end]),
+                    bytes,
+                    len: end,
+                    end,
+                    last: true,
+                    read_error: self.error.take(),
+                }));
+            }
+            if self.filled > MAX_PIECE {
+                return Err(format!(
+                    "no event boundary within {} MiB ({}): the input cannot be cut for parallel parsing; use --threads 1",
+                    MAX_PIECE >> 20,
+                    match self.boundary {
+                        Boundary::HepMC2 => "expected a line starting with 'E '",
+                        Boundary::Lhe => "expected '<event>' at the start of the line after '</event>'",
+                    }
+                ));
+            }
+            self.read_more(READ_STEP);
+        }
+    }
+}
+
+/// `<event` followed by `>` or a blank at the start of `s`.
+fn is_event_tag(s: &[u8]) -> bool {
+    s.starts_with(b"<event") && matches!(s.get(6), Some(b'>' | b' ' | b'\t' | b'\r' | b'\n'))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reader that hands out at most `step` bytes per read.
+    struct Trickle(Vec<u8>, usize, usize);
+    impl Read for Trickle {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            let n = buf.len().min(self.2).min(self.0.len() - self.1);
+            buf[..n].copy_from_slice(&self.0[self.1..self.1 + n]);
+            self.1 += n;
+            Ok(n)
+        }
+    }
+
+    fn pieces(text: &[u8], boundary: Boundary, target: usize, step: usize) -> Vec<Piece> {
+        let mut s = Splitter::new(Box::new(Trickle(text.to_vec(), 0, step)), boundary, true);
+        let mut out = Vec::new();
+        while let Some(p) = s.next_piece(target, Vec::new()).unwrap() {
+            out.push(p);
+        }
+        out
+    }
+
+    #[test]
+    fn pieces_cover_the_input_at_event_starts_with_the_next_line_after_them() {
+        let mut text = Vec::new();
+        for e in 0..50 {
+            text.extend_from_slice(format!("E {e} 1 2\nN 1 \"w\"\n").as_bytes());
+            for p in 0..(e % 7) {
+                text.extend_from_slice(format!("P {p} 21 1.5 2.5 E 3\n").as_bytes());
+            }
+        }
+        text.extend_from_slice(b"HepMC::IO_GenEvent-END_EVENT_LISTING\n");
+        for target in [1, 10, 100, 1000, 1 << 20] {
+            for step in [1, 7, 4096] {
+                let ps = pieces(&text, Boundary::HepMC2, target, step);
+                let mut joined = Vec::new();
+                let mut events = 0;
+                for (k, p) in ps.iter().enumerate() {
+                    assert_eq!(p.last, k + 1 == ps.len());
+                    let own = &p.bytes[..p.len];
+                    if !p.last {
+                        let next = &p.bytes[p.len..p.end];
+                        assert!(next.starts_with(b"E ") && next.ends_with(b"\n"));
+                        assert_eq!(next.iter().filter(|&&b| b == b'\n').count(), 1);
+                        assert!(own.len() >= target);
+                    } else {
+                        assert_eq!(p.end, p.len);
+                    }
+                    assert!(own.starts_with(b"E "));
+                    events += p.events;
+                    joined.extend_from_slice(own);
+                }
+                assert_eq!(joined, text, "target {target} step {step}");
+                assert_eq!(events, 50);
+            }
+        }
+    }
+
+    #[test]
+    fn lhe_pieces_start_only_after_a_closed_event() {
+        let text = b"<event>\n1 2\n</event>\n<!--\n<event>\n-->\n<event x='1'>\n3\n</event>\r\n<event>\n4\n</event>\n<eventgroup>\n</LesHouchesEvents>\n";
+        let ps = pieces(text, Boundary::Lhe, 1, 3);
+        let starts: Vec<&[u8]> = ps.iter().map(|p| &p.bytes[..p.len.min(12)]).collect();
+        assert_eq!(ps.len(), 2, "{starts:?}");
+        assert!(ps[0].bytes[..ps[0].len].ends_with(b"</event>\r\n"));
+        assert_eq!(&ps[0].bytes[ps[0].len..ps[0].end], b"<event>\n");
+        assert!(ps[1].bytes.starts_with(b"<event>\n4"));
+        // the tag inside the comment is counted (a prediction the reader corrects)
+        assert_eq!(ps[0].events, 3);
+        assert_eq!(ps[1].events, 1);
+    }
+
+    #[test]
+    fn no_boundary_is_an_error_and_read_errors_end_the_last_piece() {
+        struct Fails(bool);
+        impl Read for Fails {
+            fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+                if std::mem::replace(&mut self.0, true) {
+                    return Err(std::io::Error::other("disk on fire"));
+                }
+                buf[..6].copy_from_slice(b"E 1\nP ");
+                Ok(6)
+            }
+        }
+        let mut s = Splitter::new(Box::new(Fails(false)), Boundary::HepMC2, true);
+        let p = s.next_piece(1 << 20, Vec::new()).unwrap().unwrap();
+        assert!(p.last && &p.bytes[..p.end] == b"E 1\nP " && p.events == 1);
+        assert_eq!(p.read_error.unwrap().to_string(), "disk on fire");
+        assert!(s.next_piece(1, Vec::new()).unwrap().is_none());
+
+        let big = std::io::repeat(b'x').take(MAX_PIECE as u64 + (1 << 20));
+        let mut s = Splitter::new(Box::new(big), Boundary::HepMC2, false);
+        let e = s.next_piece(1, Vec::new()).err().unwrap();
+        assert!(e.contains("no event boundary within 64 MiB"), "{e}");
+    }
+}
