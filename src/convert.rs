@@ -25,11 +25,14 @@ pub struct ConvertOptions {
     pub chunk: Option<(u64, u64)>,
     /// Number the written events 1, 2, ... (for joins of independent runs whose numbers repeat).
     pub renumber: bool,
-    /// Worker threads for formatting and compression (the bytes do not depend on it).
+    /// Threads in all: parsing (HepMC2 and LHE inputs, without `max_events`), formatting and compression (the bytes do not depend on it).
     pub threads: usize,
     /// Fail when an event read inside the selection was not written (the
     /// accounting check of [`ConvertSummary::dropped`]).
     pub strict: bool,
+    /// With `threads > 1`: bytes of input per piece parsed by a worker (0: 1 MiB).
+    /// The output does not depend on it (tests use small pieces).
+    pub piece_bytes: usize,
 }
 
 /// Turn `--skip`, `-n` and `--chunk I/N` into one range of event positions
@@ -247,7 +250,7 @@ fn convert_parallel(
     let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
     if max_events.is_none() && pieces::applicable(inputs) {
         // parsing in the workers too
-        let summary = pieces::convert(inputs, output, opts, format, skip)?;
+        let (summary, _) = pieces::convert(inputs, output, opts, format, skip)?;
         check_accounting(&summary, opts)?;
         return Ok(summary);
     }

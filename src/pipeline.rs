@@ -456,6 +456,8 @@ pub(crate) mod ordered {
     }
 
     /// What the reading thread hands the pipeline.
+    // (an item moves once, into its batch: boxing it would cost an allocation per event)
+    #[allow(clippy::large_enum_variant)]
     pub(crate) enum Source<C, X> {
         /// An event it read.
         Item(Item),
@@ -494,7 +496,13 @@ pub(crate) mod ordered {
         /// the chunks before it actually left `now`. The context after the
         /// chunk, or `None` when parsing it in `now` may give other events or
         /// errors (it is then parsed again).
-        fn rebase(&self, assumed: &Self::Ctx, after: &Self::Ctx, now: &Self::Ctx, ok: bool) -> Option<Self::Ctx>;
+        fn rebase(
+            &self,
+            assumed: &Self::Ctx,
+            after: &Self::Ctx,
+            now: &Self::Ctx,
+            ok: bool,
+        ) -> Option<Self::Ctx>;
         /// The commit accepted `ctx` as the context after the latest chunk.
         fn committed(&self, ctx: &Self::Ctx);
         /// The chunk is written: its buffers may be reused.
@@ -815,13 +823,12 @@ pub(crate) mod ordered {
             local: &mut Local<S, C::Local>,
         ) -> Result<()> {
             if let Some((mut chunk, assumed, after)) = d.chunk.take() {
-                let rebased = c
-                    .ctx
-                    .as_ref()
-                    .map(|now| self.chunks.rebase(&assumed, &after, now, d.failure.is_none()));
+                let rebased = c.ctx.as_ref().map(|now| {
+                    self.chunks
+                        .rebase(&assumed, &after, now, d.failure.is_none())
+                });
                 let after = match (&c.ctx, rebased) {
                     (Some(now), Some(None)) => {
-                        if std::env::var_os("QM_DEBUG_REDO").is_some() { eprintln!("redo seq {}", d.seq); }
                         // parsed in a context that turned out otherwise: again, in the right one
                         // (into this thread's memory writer, empty between batches)
                         let (after, header, failure) = expand_chunk(

@@ -220,3 +220,266 @@ fn chunks_cover_every_event_once_in_order() {
         }
     }
 }
+
+/// Convert `inputs` with `opts` on one thread, then with 2 and 3 threads and
+/// pieces of several sizes (one event each, a few, the default): the same
+/// bytes and summary, or the same error and no output. Returns what the
+/// sequential run gave.
+fn convert_in_pieces(
+    dir: &Path,
+    inputs: &[String],
+    ext: &str,
+    opts: &ConvertOptions,
+) -> Result<convert::ConvertSummary, String> {
+    let run = |name: &str, threads: usize, piece_bytes: usize| {
+        let out = dir.join(format!("{name}.{ext}"));
+        let _ = std::fs::remove_file(&out);
+        let opts = ConvertOptions {
+            threads,
+            piece_bytes,
+            ..opts.clone()
+        };
+        let r = convert::convert(inputs, out.to_str().unwrap(), &opts);
+        match r {
+            Ok(s) => Ok((s, read(&out))),
+            Err(e) => {
+                assert!(!out.exists(), "{name}: output left after the error {e}");
+                Err(e.to_string())
+            }
+        }
+    };
+    let one = run("one", 1, 0);
+    for threads in [2, 3] {
+        for piece_bytes in [1, 700, 20_000, 0] {
+            let many = run("many", threads, piece_bytes);
+            match (&one, &many) {
+                (Ok((s1, b1)), Ok((s2, b2))) => {
+                    assert_eq!(s1, s2, "{threads} threads, pieces of {piece_bytes}");
+                    assert!(
+                        b1 == b2,
+                        "{threads} threads, pieces of {piece_bytes}: bytes differ"
+                    );
+                }
+                (Err(e1), Err(e2)) => {
+                    assert_eq!(e1, e2, "{threads} threads, pieces of {piece_bytes}")
+                }
+                _ => panic!(
+                    "{threads} threads, pieces of {piece_bytes}: {:?} against {:?}",
+                    one.as_ref().map(|x| &x.0),
+                    many.as_ref().map(|x| &x.0)
+                ),
+            }
+        }
+    }
+    one.map(|(s, _)| s)
+}
+
+fn fixture_text(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures")
+        .join(name);
+    let raw = std::fs::read(&path).unwrap();
+    if name.ends_with(".gz") {
+        use std::io::Read;
+        let mut s = String::new();
+        flate2::read::MultiGzDecoder::new(&raw[..])
+            .read_to_string(&mut s)
+            .unwrap();
+        s
+    } else {
+        String::from_utf8(raw).unwrap()
+    }
+}
+
+/// The 50 HepMC2 events of the dijet fixture, with `edit(event number, line)`
+/// applied to every line of every event.
+fn edited_hepmc2(edit: impl Fn(usize, &str) -> Option<String>) -> String {
+    let mut out = String::new();
+    let mut event = 0;
+    for line in fixture_text("qcd_dijet.hepmc2.gz").lines() {
+        if line.starts_with("E ") {
+            event += 1;
+        }
+        if let Some(l) = edit(event, line) {
+            out.push_str(&l);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// 300 events of the LHE fixture, with `edit(event number, block)` applied to each event block.
+fn edited_lhe(edit: impl Fn(usize, &str) -> String) -> String {
+    let text = fixture_text("quirk_pairs_m1000.lhe");
+    let first = text.find("<event>").unwrap();
+    let mut out = text[..first].to_string();
+    for (k, block) in text[first..]
+        .split_inclusive("</event>\n")
+        .take(300)
+        .enumerate()
+    {
+        out.push_str(&edit(k + 1, block));
+    }
+    out.push_str("</LesHouchesEvents>\n");
+    out
+}
+
+/// Pieces parsed in parallel, where the prediction is right and where it is
+/// not: weight names that change in the middle of the input (later pieces
+/// must know them), event lines the splitter does not see (indented `E`
+/// lines: wrong event counts, which matter for --skip and --renumber), joins.
+#[test]
+fn convert_in_pieces_is_the_sequential_conversion() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    // HepMC2: a second weight from event 21 on, indented E lines in events 30-35
+    let hepmc2 = write(
+        "names.hepmc2",
+        &edited_hepmc2(|e, line| {
+            let mut l = line.to_string();
+            if e >= 21 && line.starts_with("E ") {
+                assert!(l.ends_with(" 1 1"));
+                l = format!("{} 2 1 0.5", &l[..l.len() - 4]);
+            }
+            if e >= 21 && line.starts_with("N ") {
+                l = "N 2 \"0\" \"extra\"".into();
+            }
+            if (30..=35).contains(&e) && line.starts_with("E ") {
+                l = format!("  {l}");
+            }
+            Some(l)
+        }),
+    );
+    // LHE: weights met for the first time in events 100 and 200
+    let lhe = write(
+        "names.lhe",
+        &edited_lhe(|e, block| {
+            let mut rwgt = String::new();
+            if e >= 100 {
+                rwgt.push_str("<wgt id='a'> 0.5 </wgt>\n");
+            }
+            if e >= 200 {
+                rwgt.push_str("<wgt id='b'> 0.25 </wgt>\n");
+            }
+            if rwgt.is_empty() {
+                block.to_string()
+            } else {
+                block.replace("</event>", &format!("<rwgt>\n{rwgt}</rwgt>\n</event>"))
+            }
+        }),
+    );
+    let plain = ConvertOptions::default();
+    let skip_renumber = ConvertOptions {
+        skip: 7,
+        renumber: true,
+        ..Default::default()
+    };
+    for (inputs, to) in [
+        (vec![hepmc2.clone()], Format::HepMC3),
+        (vec![hepmc2.clone()], Format::HepMC2),
+        (vec![lhe.clone()], Format::HepMC2),
+        (vec![lhe.clone()], Format::Lhe),
+        (vec![lhe.clone(), lhe.clone()], Format::HepMC3),
+        (vec![hepmc2.clone(), hepmc2.clone()], Format::HepMC2),
+    ] {
+        for opts in [&plain, &skip_renumber] {
+            let opts = ConvertOptions {
+                to: Some(to),
+                ..opts.clone()
+            };
+            let s = convert_in_pieces(dir.path(), &inputs, "out", &opts)
+                .unwrap_or_else(|e| panic!("{inputs:?}: {e}"));
+            let events = if inputs[0].ends_with(".lhe") { 300 } else { 50 };
+            assert_eq!(s.read, events * inputs.len() as u64);
+            assert_eq!(s.written, s.read - opts.skip);
+        }
+    }
+    // every event skipped: the run of the input's end is written
+    let all = ConvertOptions {
+        skip: 10_000,
+        to: Some(Format::Lhe),
+        ..Default::default()
+    };
+    let s = convert_in_pieces(dir.path(), &[lhe], "out", &all).unwrap();
+    assert_eq!((s.read, s.written), (300, 0));
+}
+
+/// Errors in pieces are those of the sequential run: message, line, event.
+#[test]
+fn convert_in_pieces_fails_as_the_sequential_conversion() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &[u8]| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let mut cases = Vec::new();
+    // a number that is not one, in event 37
+    cases.push(write(
+        "bad_number.hepmc2",
+        edited_hepmc2(|e, line| {
+            Some(if e == 37 && line.starts_with("P ") {
+                line.replacen(" 0 0 ", " 0 x ", 1)
+            } else {
+                line.to_string()
+            })
+        })
+        .as_bytes(),
+    ));
+    // event 41 lacks its last particle line: found at event 42's E line
+    let text = edited_hepmc2(|_, l| Some(l.to_string()));
+    let e42 = text.match_indices("\nE ").nth(41).unwrap().0;
+    let last_p = text[..e42].rfind("\nP ").unwrap();
+    cases.push(write(
+        "short_event.hepmc2",
+        format!("{}{}", &text[..last_p], &text[e42..]).as_bytes(),
+    ));
+    // the input ends inside its last event
+    cases.push(write(
+        "truncated.hepmc2",
+        &text.as_bytes()[..text.len() - 3000],
+    ));
+    // gzip that ends early: a read error in the middle of a line
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    std::io::Write::write_all(&mut gz, text.as_bytes()).unwrap();
+    let gz = gz.finish().unwrap();
+    cases.push(write("cut.hepmc2.gz", &gz[..gz.len() * 2 / 3]));
+    // LHE: a bad particle line in event 250
+    cases.push(write(
+        "bad_particle.lhe",
+        edited_lhe(|e, block| {
+            if e == 250 {
+                // the first particle's px
+                let mut lines: Vec<String> = block.lines().map(String::from).collect();
+                let mut f: Vec<&str> = lines[2].split_whitespace().collect();
+                f[6] = "abc";
+                lines[2] = f.join(" ");
+                lines.join("\n") + "\n"
+            } else {
+                block.to_string()
+            }
+        })
+        .as_bytes(),
+    ));
+    for input in cases {
+        for opts in [
+            ConvertOptions::default(),
+            ConvertOptions {
+                skip: 3,
+                ..Default::default()
+            },
+        ] {
+            let opts = ConvertOptions {
+                to: Some(Format::HepMC3),
+                ..opts
+            };
+            let e = convert_in_pieces(dir.path(), std::slice::from_ref(&input), "out", &opts)
+                .expect_err(&input);
+            assert!(e.contains("(event "), "{input}: {e}");
+        }
+    }
+}

@@ -59,7 +59,6 @@ struct Ctx {
     known: Arc<Known>,
 }
 
-
 struct Chunk {
     piece: Piece,
     /// The read error after the piece, kept to raise it again when the piece is parsed again.
@@ -83,6 +82,8 @@ struct Pieces<'a> {
     latest: Mutex<Option<Ctx>>,
     end_run: &'a Mutex<Option<Arc<RunInfo>>>,
     spare: Mutex<Vec<Vec<u8>>>,
+    /// Pieces parsed again at the commit.
+    redone: std::sync::atomic::AtomicU64,
 }
 
 impl Pieces<'_> {
@@ -169,6 +170,39 @@ impl Pieces<'_> {
     }
 }
 
+impl Pieces<'_> {
+    /// See [`ordered::Chunks::rebase`].
+    fn rebase_on(&self, assumed: &Ctx, after: &Ctx, now: &Ctx, ok: bool) -> Option<Ctx> {
+        if assumed.input != now.input {
+            // an input's first piece: handed out after a barrier, from what
+            // the inputs before it left (exact)
+            return Some(after.clone());
+        }
+        // the weights known, and which events are passed over
+        if (assumed.version, assumed.skip_left) != (now.version, now.skip_left) {
+            return None;
+        }
+        // positions: lines and events in errors, events in LHE event numbers
+        // (lines are never predicted: a piece that failed is parsed again)
+        if !ok && (assumed.line, assumed.events) != (now.line, now.events) {
+            return None;
+        }
+        if self.numbered[now.input] && assumed.events != now.events {
+            return None;
+        }
+        if self.renumber && assumed.written != now.written {
+            return None;
+        }
+        Some(Ctx {
+            line: now.line + (after.line - assumed.line),
+            events: now.events + (after.events - assumed.events),
+            read: now.read + (after.read - assumed.read),
+            written: now.written + (after.written - assumed.written),
+            ..after.clone()
+        })
+    }
+}
+
 impl ordered::Chunks for Pieces<'_> {
     type Chunk = Chunk;
     type Ctx = Ctx;
@@ -194,28 +228,12 @@ impl ordered::Chunks for Pieces<'_> {
     }
 
     fn rebase(&self, assumed: &Ctx, after: &Ctx, now: &Ctx, ok: bool) -> Option<Ctx> {
-        // the weights known, and which events are passed over
-        if (assumed.input, assumed.version, assumed.skip_left) != (now.input, now.version, now.skip_left) {
-            return None;
+        let rebased = self.rebase_on(assumed, after, now, ok);
+        if rebased.is_none() {
+            self.redone
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
-        // positions: lines and events in errors, events in LHE event numbers
-        // (lines are never predicted: a piece that failed is parsed again)
-        if !ok && (assumed.line, assumed.events) != (now.line, now.events) {
-            return None;
-        }
-        if self.numbered[now.input] && assumed.events != now.events {
-            return None;
-        }
-        if self.renumber && assumed.written != now.written {
-            return None;
-        }
-        Some(Ctx {
-            line: now.line + (after.line - assumed.line),
-            events: now.events + (after.events - assumed.events),
-            read: now.read + (after.read - assumed.read),
-            written: now.written + (after.written - assumed.written),
-            ..after.clone()
-        })
+        rebased
     }
 
     fn committed(&self, ctx: &Ctx) {
@@ -241,14 +259,15 @@ impl ordered::Chunks for Pieces<'_> {
 }
 
 /// The conversion of [`super::convert`] with `--threads N` when
-/// [`applicable`] and without `-n`/`--chunk`.
+/// [`applicable`] and without `-n`/`--chunk`; also how many pieces were
+/// parsed again at the commit.
 pub(super) fn convert(
     inputs: &[String],
     output: &str,
     opts: &ConvertOptions,
     format: Format,
     skip: u64,
-) -> Result<ConvertSummary> {
+) -> Result<(ConvertSummary, u64)> {
     let (_, combined_xs) = if inputs.len() > 1 {
         super::joined_run(inputs)?
     } else {
@@ -267,6 +286,7 @@ pub(super) fn convert(
         latest: Mutex::new(None),
         end_run: &end_run,
         spare: Mutex::new(Vec::new()),
+        redone: Default::default(),
     };
     let spec = ordered::OutputSpec {
         path: output,
@@ -283,6 +303,8 @@ pub(super) fn convert(
     let mut next: Option<Ctx> = None;
     let mut first_piece = false;
     let mut waited_for_input = false;
+    // an event was (predicted to be) written
+    let mut writing = skip == 0;
     let mut barrier = false;
     let mut sync = false;
     let source = |_: Event| -> Result<Option<ordered::Source<Chunk, Ctx>>> {
@@ -341,15 +363,21 @@ pub(super) fn convert(
             // The first piece of an input is its first event alone: what it leaves
             // (the run written, the weight names) is known exactly, through a
             // barrier, before the other pieces are handed out.
-            let target = if first_piece { 1 } else { PIECE_BYTES };
-            let piece = split.next_piece(target, spare).map_err(|message| Error::Parse {
-                pos: Position {
-                    source: Arc::from(inputs[next_input].as_str()),
-                    line: 0,
-                    event: 0,
-                },
-                message,
-            })?;
+            let target = match (first_piece, opts.piece_bytes) {
+                (true, _) => 1,
+                (false, 0) => PIECE_BYTES,
+                (false, n) => n,
+            };
+            let piece = split
+                .next_piece(target, spare)
+                .map_err(|message| Error::Parse {
+                    pos: Position {
+                        source: Arc::from(inputs[next_input].as_str()),
+                        line: 0,
+                        event: 0,
+                    },
+                    message,
+                })?;
             let Some(mut piece) = piece else {
                 splitter = None;
                 next_input += 1;
@@ -366,13 +394,18 @@ pub(super) fn convert(
                 }
             }
             let assumed = ctx.clone();
+            let piece_events = piece.events;
             let passed = piece.events.min(ctx.skip_left);
             ctx.skip_left -= passed;
             ctx.events += piece.events;
             ctx.read += piece.events;
             ctx.written += piece.events - passed;
             let read_error = piece.read_error.take().map(|e| (e.kind(), e.to_string()));
-            if std::mem::take(&mut first_piece) {
+            // and so is the piece where writing starts after --skip (its first
+            // event written sets the run written)
+            let starts_writing = !writing && assumed.skip_left < piece_events;
+            writing |= starts_writing;
+            if std::mem::take(&mut first_piece) || starts_writing {
                 barrier = true;
             }
             return Ok(Some(ordered::Source::Chunk(
@@ -398,11 +431,78 @@ pub(super) fn convert(
     )?;
     let last = pieces.latest.lock().ok().and_then(|g| g.clone());
     let (read, written) = last.map_or((0, 0), |c| (c.read, c.written));
-    Ok(ConvertSummary {
+    let summary = ConvertSummary {
         read,
         written,
         skipped: read - written,
         inputs: opened,
         stopped_early: false,
-    })
+    };
+    Ok((summary, pieces.redone.into_inner()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(input: &str, opts: ConvertOptions) -> (ConvertSummary, u64) {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out.hepmc3");
+        let opts = ConvertOptions {
+            threads: 2,
+            piece_bytes: 700,
+            ..opts
+        };
+        convert(
+            &[input.to_string()],
+            out.to_str().unwrap(),
+            &opts,
+            Format::HepMC3,
+            opts.skip,
+        )
+        .unwrap()
+    }
+
+    /// Predictions hold on a plain input (no piece is parsed twice), and a
+    /// wrong one is caught (the bytes are checked in tests/parallel.rs).
+    #[test]
+    fn pieces_are_parsed_again_only_when_the_prediction_fails() {
+        let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+        let plain = fixtures.join("qcd_dijet.hepmc2.gz");
+        let plain = plain.to_str().unwrap();
+        for opts in [
+            ConvertOptions::default(),
+            ConvertOptions {
+                skip: 5,
+                renumber: true,
+                ..Default::default()
+            },
+        ] {
+            let (s, redone) = run(plain, opts);
+            assert_eq!((s.read, redone), (50, 0));
+        }
+        let lhe = fixtures.join("quirk_pairs_m1000.lhe");
+        let (s, redone) = run(lhe.to_str().unwrap(), ConvertOptions::default());
+        assert_eq!((s.read, redone), (1000, 0));
+
+        // an event line the splitter does not see (indented): the events after it
+        // are numbered one short, which --renumber writes
+        let mut text = String::new();
+        use std::io::Read;
+        flate2::read::MultiGzDecoder::new(std::fs::File::open(plain).unwrap())
+            .read_to_string(&mut text)
+            .unwrap();
+        let at = text.match_indices("\nE ").nth(10).unwrap().0;
+        text.insert_str(at + 1, "  ");
+        let dir = tempfile::tempdir().unwrap();
+        let odd = dir.path().join("odd.hepmc2");
+        std::fs::write(&odd, text).unwrap();
+        let opts = ConvertOptions {
+            renumber: true,
+            ..Default::default()
+        };
+        let (s, redone) = run(odd.to_str().unwrap(), opts);
+        assert_eq!(s.read, 50);
+        assert!(redone > 0);
+    }
 }

@@ -77,15 +77,17 @@ pub enum Fragments {
     /// HepMC2.
     HepMC2(hepmc2::Reader<std::io::Empty>),
     /// LHE.
-    Lhe(Box<lhe::Reader<std::io::Empty>>),
+    Lhe(lhe::Reader<std::io::Empty>),
 }
 
 impl Fragments {
     /// A reader of pieces of the input `source` in `state`.
     pub fn new(source: &str, state: &ReaderState) -> Self {
         match state {
-            ReaderState::HepMC2(run) => Fragments::HepMC2(hepmc2::Reader::fragments(source, run.clone())),
-            ReaderState::Lhe(s) => Fragments::Lhe(Box::new(lhe::Reader::fragments(source, s))),
+            ReaderState::HepMC2(run) => {
+                Fragments::HepMC2(hepmc2::Reader::fragments(source, run.clone()))
+            }
+            ReaderState::Lhe(s) => Fragments::Lhe(lhe::Reader::fragments(source, s)),
         }
     }
 
@@ -168,7 +170,12 @@ impl AnyReader {
     /// HepMC3, which is read on one thread).
     pub fn into_pieces(
         self,
-    ) -> Option<(ReaderState, u64, split::Boundary, Box<dyn std::io::Read + Send>)> {
+    ) -> Option<(
+        ReaderState,
+        u64,
+        split::Boundary,
+        Box<dyn std::io::Read + Send>,
+    )> {
         match self.kind {
             ReaderKind::HepMC2(r) => Some((
                 ReaderState::HepMC2(r.run_info().clone()),

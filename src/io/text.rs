@@ -289,7 +289,13 @@ impl<R: BufRead> LineReader<R> {
         use std::io::Read;
         let mut rest = self.buf;
         rest.truncate(self.end);
-        rest.drain(..if self.pushed_back { self.line_start } else { self.pos });
+        rest.drain(
+            ..if self.pushed_back {
+                self.line_start
+            } else {
+                self.pos
+            },
+        );
         std::io::Cursor::new(rest).chain(self.inner)
     }
 }
