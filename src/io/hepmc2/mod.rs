@@ -83,6 +83,7 @@ pub(crate) struct BarcodeMap {
 
 const EMPTY: u32 = u32::MAX;
 const DENSE_SLACK: usize = 1024;
+const DENSE_BEFORE: usize = 16;
 
 impl BarcodeMap {
     /// A map for barcodes that usually increase (`step` 1) or decrease (`step` -1).
@@ -114,7 +115,10 @@ impl BarcodeMap {
     #[inline]
     pub(crate) fn insert(&mut self, barcode: i32, index: u32) -> bool {
         if self.len == 0 {
-            self.origin = barcode as i64;
+            // a few barcodes before the first stay dense (Pythia's beams 10001
+            // and 10002 come after 10003): else every event had a sparse entry,
+            // and every insert a hash lookup
+            self.origin = barcode as i64 - DENSE_BEFORE as i64 * self.step;
         }
         let key = self.key(barcode);
         if key >= 0 && (key as usize) < self.len + DENSE_SLACK {
