@@ -372,19 +372,28 @@ fn convert_in_pieces_is_the_sequential_conversion() {
             }
         }),
     );
+    // HepMC2 listings one after the other (`cat a.hepmc2 b.hepmc2`), with blank
+    // lines before the events of the second: lines between a piece's last event
+    // and the next piece
+    let listing = edited_hepmc2(|_, l| Some(l.to_string()));
+    let cat = write(
+        "cat.hepmc2",
+        &format!("{listing}{}", listing.replace("\nE ", "\n\nE ")),
+    );
     let plain = ConvertOptions::default();
     let skip_renumber = ConvertOptions {
         skip: 7,
         renumber: true,
         ..Default::default()
     };
-    for (inputs, to) in [
-        (vec![hepmc2.clone()], Format::HepMC3),
-        (vec![hepmc2.clone()], Format::HepMC2),
-        (vec![lhe.clone()], Format::HepMC2),
-        (vec![lhe.clone()], Format::Lhe),
-        (vec![lhe.clone(), lhe.clone()], Format::HepMC3),
-        (vec![hepmc2.clone(), hepmc2.clone()], Format::HepMC2),
+    for (inputs, to, events) in [
+        (vec![hepmc2.clone()], Format::HepMC3, 50),
+        (vec![hepmc2.clone()], Format::HepMC2, 50),
+        (vec![lhe.clone()], Format::HepMC2, 300),
+        (vec![lhe.clone()], Format::Lhe, 300),
+        (vec![lhe.clone(), lhe.clone()], Format::HepMC3, 600),
+        (vec![hepmc2.clone(), hepmc2.clone()], Format::HepMC2, 100),
+        (vec![cat.clone()], Format::HepMC3, 100),
     ] {
         for opts in [&plain, &skip_renumber] {
             let opts = ConvertOptions {
@@ -393,8 +402,7 @@ fn convert_in_pieces_is_the_sequential_conversion() {
             };
             let s = convert_in_pieces(dir.path(), &inputs, "out", &opts)
                 .unwrap_or_else(|e| panic!("{inputs:?}: {e}"));
-            let events = if inputs[0].ends_with(".lhe") { 300 } else { 50 };
-            assert_eq!(s.read, events * inputs.len() as u64);
+            assert_eq!(s.read, events);
             assert_eq!(s.written, s.read - opts.skip);
         }
     }

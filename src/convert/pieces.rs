@@ -106,7 +106,7 @@ impl Pieces<'_> {
             .as_ref()
             .map(|(kind, m)| std::io::Error::new(*kind, m.clone()));
         let bytes = std::mem::take(&mut piece.bytes);
-        reader.reset(bytes, piece.end, at.line, at.events, read_error);
+        reader.reset(bytes, piece.len, piece.end, at.line, at.events, read_error);
         let event = &mut local.event;
         let result = (|| -> Result<()> {
             loop {

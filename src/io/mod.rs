@@ -96,14 +96,15 @@ impl Fragments {
     pub fn reset(
         &mut self,
         bytes: Vec<u8>,
+        len: usize,
         end: usize,
         line: u64,
         events: u64,
         read_error: Option<std::io::Error>,
     ) {
         match self {
-            Fragments::HepMC2(r) => r.reset_fragment(bytes, end, line, events, read_error),
-            Fragments::Lhe(r) => r.reset_fragment(bytes, end, line, events, read_error),
+            Fragments::HepMC2(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
+            Fragments::Lhe(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
         }
     }
 

@@ -40,6 +40,8 @@ pub struct LineReader<R> {
     /// A read error met after the bytes in the buffer (fragments: see
     /// [`LineReader::reset_fragment`]), raised where the input would raise it.
     pending_error: Option<std::io::Error>,
+    /// Lines starting here belong to the next piece (fragments only).
+    fragment_len: usize,
 }
 
 impl<R: BufRead> LineReader<R> {
@@ -60,6 +62,7 @@ impl<R: BufRead> LineReader<R> {
             source: source.into(),
             event: 0,
             pending_error: None,
+            fragment_len: usize::MAX,
         }
     }
 
@@ -67,17 +70,20 @@ impl<R: BufRead> LineReader<R> {
     /// start, `line` lines into it) instead of the inner reader, which is
     /// not read again: lines are numbered from `line + 1`; after the last
     /// byte comes `read_error` if there is one, as it would in the whole
-    /// input, else the end of input. The buffer is used as it is (no copy);
-    /// [`LineReader::take_fragment`] gives it back.
+    /// input, else the end of input. Lines from `len` on belong to the next
+    /// piece ([`LineReader::beyond_fragment`]). The buffer is used as it is
+    /// (no copy); [`LineReader::take_fragment`] gives it back.
     pub fn reset_fragment(
         &mut self,
         bytes: Vec<u8>,
+        len: usize,
         end: usize,
         line: u64,
         read_error: Option<std::io::Error>,
     ) {
-        debug_assert!(end <= bytes.len());
+        debug_assert!(len <= end && end <= bytes.len());
         self.end = end.min(bytes.len());
+        self.fragment_len = len;
         self.buf = bytes;
         self.pos = 0;
         self.scanned = 0;
@@ -90,8 +96,15 @@ impl<R: BufRead> LineReader<R> {
         self.pending_error = read_error;
     }
 
+    /// True when the current line is the next piece's (see [`LineReader::reset_fragment`]):
+    /// a reader of the piece sees it, but must not start an event there.
+    pub fn beyond_fragment(&self) -> bool {
+        self.line_start >= self.fragment_len
+    }
+
     /// The buffer of the last fragment, for reuse.
     pub fn take_fragment(&mut self) -> Vec<u8> {
+        self.fragment_len = usize::MAX;
         self.end = 0;
         self.pos = 0;
         self.scanned = 0;

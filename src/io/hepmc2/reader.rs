@@ -130,7 +130,7 @@ impl<R: BufRead> Reader<R> {
         self.events_read
     }
 
-    /// Read the piece `bytes[..end]` of an input next: it starts at an event's `E`
+    /// Read the piece `bytes[..len]` of an input next (then the next piece's first line, up to `end`): it starts at an event's `E`
     /// line (or a listing marker), `line` lines and `events` events into the
     /// input, with `self`'s run information in force; `read_error` is what
     /// the input raised after these bytes. Lines and events are numbered as
@@ -139,12 +139,13 @@ impl<R: BufRead> Reader<R> {
     pub fn reset_fragment(
         &mut self,
         bytes: Vec<u8>,
+        len: usize,
         end: usize,
         line: u64,
         events: u64,
         read_error: Option<std::io::Error>,
     ) {
-        self.lines.reset_fragment(bytes, end, line, read_error);
+        self.lines.reset_fragment(bytes, len, end, line, read_error);
         self.lines.event = events;
         self.events_read = events;
     }
@@ -244,6 +245,11 @@ impl<R: BufRead> Reader<R> {
             }
             let line = trim_start(self.lines.current());
             if line_type(line) == b'E' {
+                if self.lines.beyond_fragment() {
+                    // the next piece's first event: the end of this one
+                    self.lines.push_back();
+                    return Ok(false);
+                }
                 break;
             }
             let line = trim(line);

@@ -259,19 +259,20 @@ impl<R: BufRead> Reader<R> {
         self.lines.into_inner()
     }
 
-    /// Read the piece `bytes[..end]` of an input next: it starts at a line start
+    /// Read the piece `bytes[..len]` of an input next (then the next piece's first line, up to `end`): it starts at a line start
     /// between events, `line` lines and `events` events into the input;
     /// `read_error` is what the input raised after these bytes. Lines and
     /// events are numbered as in the whole input.
     pub fn reset_fragment(
         &mut self,
         bytes: Vec<u8>,
+        len: usize,
         end: usize,
         line: u64,
         events: u64,
         read_error: Option<std::io::Error>,
     ) {
-        self.lines.reset_fragment(bytes, end, line, read_error);
+        self.lines.reset_fragment(bytes, len, end, line, read_error);
         self.lines.event = events;
         self.state.events = events;
         self.state.done = false;
@@ -348,6 +349,12 @@ impl<R: BufRead> Reader<R> {
                 continue;
             }
             if is_tag(t, b"event") {
+                if self.lines.beyond_fragment() {
+                    // the next piece's first event: the end of this one
+                    self.lines.push_back();
+                    return Ok(false);
+                }
+                let t = self.lines.current().trim_ascii_start();
                 let Some((attrs, end)) = tag_attributes(t, 5) else {
                     return Err(self
                         .lines
