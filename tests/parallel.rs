@@ -231,6 +231,18 @@ fn convert_in_pieces(
     ext: &str,
     opts: &ConvertOptions,
 ) -> Result<convert::ConvertSummary, String> {
+    convert_in_pieces_of(dir, inputs, ext, opts, &[2, 3], &[1, 700, 20_000, 0])
+}
+
+/// [`convert_in_pieces`] with these thread counts and piece sizes.
+fn convert_in_pieces_of(
+    dir: &Path,
+    inputs: &[String],
+    ext: &str,
+    opts: &ConvertOptions,
+    thread_counts: &[usize],
+    piece_sizes: &[usize],
+) -> Result<convert::ConvertSummary, String> {
     let run = |name: &str, threads: usize, piece_bytes: usize| {
         let out = dir.join(format!("{name}.{ext}"));
         let _ = std::fs::remove_file(&out);
@@ -249,8 +261,8 @@ fn convert_in_pieces(
         }
     };
     let one = run("one", 1, 0);
-    for threads in [2, 3] {
-        for piece_bytes in [1, 700, 20_000, 0] {
+    for &threads in thread_counts {
+        for &piece_bytes in piece_sizes {
             let many = run("many", threads, piece_bytes);
             match (&one, &many) {
                 (Ok((s1, b1)), Ok((s2, b2))) => {
@@ -490,4 +502,47 @@ fn convert_in_pieces_fails_as_the_sequential_conversion() {
             assert!(e.contains("(event "), "{input}: {e}");
         }
     }
+}
+
+/// Every HepMC2 and LHE file of the corpus, real and hostile: converted in
+/// pieces of one event and of a few kB, the bytes or the error of the
+/// sequential run.
+#[test]
+fn corpus_files_convert_in_pieces_as_in_one_go() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut files = Vec::new();
+    for sub in std::fs::read_dir(&corpus).unwrap() {
+        let sub = sub.unwrap().path();
+        if sub.is_dir() {
+            for f in std::fs::read_dir(&sub).unwrap() {
+                files.push(f.unwrap().path());
+            }
+        }
+    }
+    files.sort();
+    let (mut ok, mut failed) = (0, 0);
+    for f in files {
+        let path = f.to_str().unwrap().to_string();
+        let Ok((_, format)) = quirk_merge::io::input::open_detect(&path) else {
+            continue;
+        };
+        if !matches!(format, Format::HepMC2 | Format::Lhe) {
+            continue;
+        }
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC3),
+            ..Default::default()
+        };
+        match convert_in_pieces_of(dir.path(), &[path], "out", &opts, &[2], &[1, 4096]) {
+            Ok(_) => ok += 1,
+            Err(_) => failed += 1,
+        }
+    }
+    eprintln!(
+        "corpus in pieces: {ok} files converted, {failed} refused, alike with 1 and 2 threads"
+    );
+    assert!(ok >= 20, "{ok}");
 }

@@ -109,33 +109,38 @@ impl Splitter {
 
     /// The first split point at or after `from` (and after 0), if the carry shows one.
     fn find_split(&self, from: usize) -> Option<usize> {
-        let needle: &[u8] = match self.boundary {
-            Boundary::HepMC2 => b"\nE ",
-            Boundary::Lhe => b"\n<event",
-        };
         let carry = &self.carry[..self.filled];
-        let start = from.max(1) - 1;
-        if start >= carry.len() {
-            return None;
+        match self.boundary {
+            Boundary::HepMC2 => {
+                let start = from.max(1) - 1;
+                let i = memmem::find(carry.get(start..)?, b"\nE ")?;
+                Some(start + i + 1)
+            }
+            Boundary::Lhe => {
+                // the tag may be indented (MadGraph 2.0 writes "  <event>"), and blank
+                // lines may come between events
+                let start = from.max(1);
+                for i in memmem::find_iter(carry.get(start..)?, b"<event") {
+                    let tag = start + i;
+                    let Some(&b) = carry.get(tag + 6) else {
+                        return None; // the tag's next byte is not read yet
+                    };
+                    if !is_tag_end(b) {
+                        continue;
+                    }
+                    let Some(line) = line_start(carry, tag) else {
+                        continue;
+                    };
+                    if line >= from
+                        && line > 0
+                        && carry[..line].trim_ascii_end().ends_with(b"</event>")
+                    {
+                        return Some(line);
+                    }
+                }
+                None
+            }
         }
-        for i in memmem::find_iter(&carry[start..], needle) {
-            let at = start + i + 1;
-            if self.boundary == Boundary::HepMC2 {
-                return Some(at);
-            }
-            let after = at + needle.len() - 1;
-            let Some(&b) = carry.get(after) else {
-                return None; // the tag's next byte is not read yet
-            };
-            if !matches!(b, b'>' | b' ' | b'\t' | b'\r' | b'\n') {
-                continue;
-            }
-            let before = carry[..at - 1].trim_ascii_end();
-            if before.ends_with(b"</event>") {
-                return Some(at);
-            }
-        }
-        None
     }
 
     /// Events that start in `bytes` (a piece), by their first lines.
@@ -143,18 +148,18 @@ impl Splitter {
         if !self.count {
             return 0;
         }
-        let (needle, at_start): (&[u8], bool) = match self.boundary {
-            Boundary::HepMC2 => (b"\nE ", bytes.starts_with(b"E ")),
-            Boundary::Lhe => (b"\n<event", is_event_tag(bytes)),
-        };
-        let mut n = u64::from(at_start);
-        for i in memmem::find_iter(bytes, needle) {
-            match self.boundary {
-                Boundary::HepMC2 => n += 1,
-                Boundary::Lhe => n += u64::from(is_event_tag(&bytes[i + 1..])),
+        match self.boundary {
+            Boundary::HepMC2 => {
+                u64::from(bytes.starts_with(b"E "))
+                    + memmem::find_iter(bytes, b"\nE ").count() as u64
             }
+            Boundary::Lhe => memmem::find_iter(bytes, b"<event")
+                .filter(|&i| {
+                    bytes.get(i + 6).is_some_and(|&b| is_tag_end(b))
+                        && line_start(bytes, i).is_some()
+                })
+                .count() as u64,
         }
-        n
     }
 
     /// The next piece of about `target` bytes or more (the buffer `spare` is
@@ -227,9 +232,22 @@ impl Splitter {
     }
 }
 
-/// `<event` followed by `>` or a blank at the start of `s`.
-fn is_event_tag(s: &[u8]) -> bool {
-    s.starts_with(b"<event") && matches!(s.get(6), Some(b'>' | b' ' | b'\t' | b'\r' | b'\n'))
+/// A byte that may follow a tag's name.
+fn is_tag_end(b: u8) -> bool {
+    matches!(b, b'>' | b' ' | b'\t' | b'\r' | b'\n')
+}
+
+/// The start of the line holding `s[at]` when only blanks come before it on the line.
+fn line_start(s: &[u8], at: usize) -> Option<usize> {
+    let mut k = at;
+    while k > 0 {
+        match s[k - 1] {
+            b'\n' => return Some(k),
+            b' ' | b'\t' | b'\r' | b'\x0c' => k -= 1,
+            _ => return None,
+        }
+    }
+    Some(0)
 }
 
 #[cfg(test)]
@@ -296,6 +314,14 @@ mod tests {
     fn lhe_pieces_start_only_after_a_closed_event() {
         let text = b"<event>\n1 2\n</event>\n<!--\n<event>\n-->\n<event x='1'>\n3\n</event>\r\n<event>\n4\n</event>\n<eventgroup>\n</LesHouchesEvents>\n";
         let ps = pieces(text, Boundary::Lhe, 1, 3);
+        // indented tags and blank lines between events (MadGraph 2.0, hand-edited files)
+        let indented =
+            b"  <event>\n1\n  </event>\n\n  <event>\n2\n  </event>\n\t<event x='1'>\n3\n</event>\n";
+        let qs = pieces(indented, Boundary::Lhe, 1, 2);
+        assert_eq!(qs.len(), 3);
+        assert_eq!(&qs[0].bytes[qs[0].len..qs[0].end], b"  <event>\n");
+        assert!(qs[2].bytes.starts_with(b"\t<event x='1'>"));
+        assert_eq!(qs.iter().map(|q| q.events).collect::<Vec<_>>(), [1, 1, 1]);
         let starts: Vec<&[u8]> = ps.iter().map(|p| &p.bytes[..p.len.min(12)]).collect();
         assert_eq!(ps.len(), 2, "{starts:?}");
         assert!(ps[0].bytes[..ps[0].len].ends_with(b"</event>\r\n"));
