@@ -25,7 +25,7 @@ pub struct ConvertOptions {
     pub chunk: Option<(u64, u64)>,
     /// Number the written events 1, 2, ... (for joins of independent runs whose numbers repeat).
     pub renumber: bool,
-    /// Threads in all: parsing (HepMC2 and LHE inputs, without `max_events`), formatting and compression (the bytes do not depend on it).
+    /// Threads in all: parsing (HepMC2, HepMC3 and LHE files, without `max_events`), formatting and compression (the bytes do not depend on it).
     pub threads: usize,
     /// Fail when an event read inside the selection was not written (the
     /// accounting check of [`ConvertSummary::dropped`]).

@@ -392,6 +392,19 @@ fn convert_in_pieces_is_the_sequential_conversion() {
         "cat.hepmc2",
         &format!("{listing}{}", listing.replace("\nE ", "\n\nE ")),
     );
+    // HepMC3 (the HepMC2 one converted): a tool line between events 20 and 21,
+    // and two listings one after the other
+    let h3 = dir.path().join("names.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&hepmc2),
+        h3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let h3 = std::fs::read_to_string(&h3).unwrap();
+    let e21 = h3.match_indices("\nE ").nth(20).unwrap().0;
+    let h3 = format!("{}\nT extra\\|1.0\\|a tool{}", &h3[..e21], &h3[e21..]);
+    let hepmc3 = write("names.hepmc3", &format!("{h3}{h3}"));
     let plain = ConvertOptions::default();
     let skip_renumber = ConvertOptions {
         skip: 7,
@@ -406,6 +419,8 @@ fn convert_in_pieces_is_the_sequential_conversion() {
         (vec![lhe.clone(), lhe.clone()], Format::HepMC3, 600),
         (vec![hepmc2.clone(), hepmc2.clone()], Format::HepMC2, 100),
         (vec![cat.clone()], Format::HepMC3, 100),
+        (vec![hepmc3.clone()], Format::HepMC2, 100),
+        (vec![hepmc3.clone()], Format::HepMC3, 100),
     ] {
         for opts in [&plain, &skip_renumber] {
             let opts = ConvertOptions {
@@ -468,6 +483,25 @@ fn convert_in_pieces_fails_as_the_sequential_conversion() {
     std::io::Write::write_all(&mut gz, text.as_bytes()).unwrap();
     let gz = gz.finish().unwrap();
     cases.push(write("cut.hepmc2.gz", &gz[..gz.len() * 2 / 3]));
+    // HepMC3: a bad momentum in event 37
+    let h3 = dir.path().join("good.hepmc3");
+    std::fs::write(dir.path().join("good.hepmc2"), &text).unwrap();
+    convert::convert(
+        &[dir.path().join("good.hepmc2").to_str().unwrap().to_string()],
+        h3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let h3 = std::fs::read_to_string(&h3).unwrap();
+    let e37 = h3.match_indices("\nE ").nth(36).unwrap().0;
+    let p = e37 + h3[e37..].find("\nP ").unwrap() + 1;
+    let end = p + h3[p..].find('\n').unwrap();
+    let mut fields: Vec<&str> = h3[p..end].split(' ').collect();
+    fields[4] = "1.2.3";
+    cases.push(write(
+        "bad_number.hepmc3",
+        format!("{}{}{}", &h3[..p], fields.join(" "), &h3[end..]).as_bytes(),
+    ));
     // LHE: a bad particle line in event 250
     cases.push(write(
         "bad_particle.lhe",
@@ -504,7 +538,7 @@ fn convert_in_pieces_fails_as_the_sequential_conversion() {
     }
 }
 
-/// Every HepMC2 and LHE file of the corpus, real and hostile: converted in
+/// Every HepMC2, HepMC3 and LHE file of the corpus, real and hostile: converted in
 /// pieces of one event and of a few kB, the bytes or the error of the
 /// sequential run.
 #[test]
@@ -529,7 +563,7 @@ fn corpus_files_convert_in_pieces_as_in_one_go() {
         let Ok((_, format)) = quirk_merge::io::input::open_detect(&path) else {
             continue;
         };
-        if !matches!(format, Format::HepMC2 | Format::Lhe) {
+        if !matches!(format, Format::HepMC2 | Format::HepMC3 | Format::Lhe) {
             continue;
         }
         let opts = ConvertOptions {

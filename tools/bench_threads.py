@@ -13,7 +13,7 @@ longer, the machine (not the pipeline) is the bound.
 
 Inputs: the fixtures (quirk_pairs_m1000.lhe repeated to 2000 events, the jets
 file recycled) and the HepMC2/LHE inputs of tools/bench.sh in the workdir
-(target/bench/bench.hepmc2, bench.lhe; jobs whose input is missing are left out
+(target/bench/bench.hepmc2, bench.hepmc3, bench.lhe; jobs whose input is missing are left out
 with a notice).
 """
 import argparse
@@ -81,6 +81,7 @@ def main():
         print("NOTICE: fixtures missing: quirk-merge left out", file=sys.stderr)
     for name, src, dst, extra in [
         ("quirk-convert HepMC2 -> HepMC3", "bench.hepmc2", "/dev/null", ["--to", "hepmc3"]),
+        ("quirk-convert HepMC3 -> HepMC2", "bench.hepmc3", "/dev/null", ["--to", "hepmc2"]),
         ("quirk-convert LHE -> HepMC2", "bench.lhe", "/dev/null", ["--to", "hepmc2"]),
         ("quirk-convert HepMC2 -> HepMC3.gz", "bench.hepmc2", "par.hepmc3.gz", []),
     ]:

@@ -57,7 +57,7 @@ struct Args {
     /// Number the written events 1, 2, ... (joins of independent runs).
     #[arg(long)]
     renumber: bool,
-    /// Threads in all: for parsing (HepMC2 and LHE inputs, without -n/--chunk), formatting and compression (the output bytes do not depend on it).
+    /// Threads in all: for parsing (HepMC2, HepMC3 and LHE files, without -n/--chunk), formatting and compression (the output bytes do not depend on it).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
     threads: u64,
     /// Fail unless every event read is written or skipped by --skip/--chunk (quirk-convert drops

@@ -1,4 +1,4 @@
-//! `quirk-convert --threads N` on HepMC2 and LHE inputs: the reading thread
+//! `quirk-convert --threads N` on HepMC2, HepMC3 and LHE files: the reading thread
 //! only cuts the input into pieces of whole events ([`io::split`]); the
 //! workers parse and format them. Parsing is most of a conversion's work, so
 //! it has to be spread over the threads for them to pay off.
@@ -23,14 +23,14 @@ use std::sync::{Arc, Mutex};
 /// Bytes per piece: about 1 MB of output, a millisecond or two of parsing.
 const PIECE_BYTES: usize = 1 << 20;
 
-/// True when every input can be read in pieces (HepMC2 or LHE files, not
+/// True when every input can be read in pieces (HepMC2, HepMC3 or LHE files, not
 /// standard input, which the format check would consume).
 pub(super) fn applicable(inputs: &[String]) -> bool {
     !inputs.is_empty()
         && inputs.iter().all(|path| {
             path != "-"
                 && io::input::open_detect(path)
-                    .is_ok_and(|(_, f)| matches!(f, Format::HepMC2 | Format::Lhe))
+                    .is_ok_and(|(_, f)| matches!(f, Format::HepMC2 | Format::HepMC3 | Format::Lhe))
         })
 }
 
@@ -114,19 +114,22 @@ impl Pieces<'_> {
                     return Ok(());
                 }
                 let before = reader.names_generation();
-                if !reader.read_event(event)? {
-                    return Ok(());
-                }
-                at.events += 1;
-                at.read += 1;
+                let more = reader.read_event(event)?;
                 if reader.names_generation() != before {
-                    // the reader's weights changed: later pieces start from here
+                    // the reader's state changed (weights; HepMC3 run lines and markers
+                    // between events, also after a piece's last event): later pieces
+                    // start from here
                     at.version += 1;
                     at.known = Arc::new(Known {
                         reader: reader.state(),
                         run: at.known.run.clone(),
                     });
                 }
+                if !more {
+                    return Ok(());
+                }
+                at.events += 1;
+                at.read += 1;
                 if at.skip_left > 0 {
                     at.skip_left -= 1;
                     continue;

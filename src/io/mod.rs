@@ -63,13 +63,15 @@ enum ReaderKind {
 }
 
 /// A reader's state between events, from which readers of pieces of the
-/// same input start ([`Fragments`]); HepMC2 and LHE only.
+/// same input start ([`Fragments`]).
 #[derive(Clone)]
 pub enum ReaderState {
     /// HepMC2: the run information (the weight names of the latest `N` line).
     HepMC2(RunInfo),
     /// LHE: run information and weight slots.
     Lhe(lhe::reader::Snapshot),
+    /// HepMC3: run information and listing state.
+    HepMC3(hepmc3::reader::Snapshot),
 }
 
 /// A reader of pieces of an input ([`split::Piece`]) in a [`ReaderState`].
@@ -78,6 +80,8 @@ pub enum Fragments {
     HepMC2(hepmc2::Reader<std::io::Empty>),
     /// LHE.
     Lhe(lhe::Reader<std::io::Empty>),
+    /// HepMC3.
+    HepMC3(hepmc3::Reader<std::io::Empty>),
 }
 
 impl Fragments {
@@ -88,6 +92,7 @@ impl Fragments {
                 Fragments::HepMC2(hepmc2::Reader::fragments(source, run.clone()))
             }
             ReaderState::Lhe(s) => Fragments::Lhe(lhe::Reader::fragments(source, s)),
+            ReaderState::HepMC3(s) => Fragments::HepMC3(hepmc3::Reader::fragments(source, s)),
         }
     }
 
@@ -105,6 +110,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
             Fragments::Lhe(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
+            Fragments::HepMC3(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
         }
     }
 
@@ -113,6 +119,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.fragment_consumed(),
             Fragments::Lhe(r) => r.fragment_consumed(),
+            Fragments::HepMC3(r) => r.fragment_consumed(),
         }
     }
 
@@ -121,6 +128,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.take_fragment(),
             Fragments::Lhe(r) => r.take_fragment(),
+            Fragments::HepMC3(r) => r.take_fragment(),
         }
     }
 
@@ -129,6 +137,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.lines_consumed(),
             Fragments::Lhe(r) => r.lines_consumed(),
+            Fragments::HepMC3(r) => r.lines_consumed(),
         }
     }
 
@@ -137,6 +146,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.names_generation(),
             Fragments::Lhe(r) => r.names_generation(),
+            Fragments::HepMC3(r) => r.names_generation(),
         }
     }
 
@@ -145,6 +155,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.run_info(),
             Fragments::Lhe(r) => r.run_info(),
+            Fragments::HepMC3(r) => r.run_info(),
         }
     }
 
@@ -153,6 +164,7 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => ReaderState::HepMC2(r.run_info().clone()),
             Fragments::Lhe(r) => ReaderState::Lhe(r.snapshot()),
+            Fragments::HepMC3(r) => ReaderState::HepMC3(r.snapshot()),
         }
     }
 
@@ -161,14 +173,14 @@ impl Fragments {
         match self {
             Fragments::HepMC2(r) => r.read_event(event),
             Fragments::Lhe(r) => r.read_event(event),
+            Fragments::HepMC3(r) => r.read_event(event),
         }
     }
 }
 
 impl AnyReader {
     /// For reading the rest in pieces: the state after what was read, the
-    /// lines read, how pieces start, and the rest of the input (`None` for
-    /// HepMC3, which is read on one thread).
+    /// lines read, how pieces start, and the rest of the input.
     pub fn into_pieces(
         self,
     ) -> Option<(
@@ -181,7 +193,7 @@ impl AnyReader {
             ReaderKind::HepMC2(r) => Some((
                 ReaderState::HepMC2(r.run_info().clone()),
                 r.lines_consumed(),
-                split::Boundary::HepMC2,
+                split::Boundary::ELine,
                 Box::new(r.into_inner()),
             )),
             ReaderKind::Lhe(r) => Some((
@@ -190,7 +202,12 @@ impl AnyReader {
                 split::Boundary::Lhe,
                 Box::new(r.into_inner()),
             )),
-            ReaderKind::HepMC3(_) => None,
+            ReaderKind::HepMC3(r) => Some((
+                ReaderState::HepMC3(r.snapshot()),
+                r.lines_consumed(),
+                split::Boundary::ELine,
+                Box::new(r.into_inner()),
+            )),
         }
     }
 

@@ -1,8 +1,9 @@
-//! Cutting the events of a HepMC2 or LHE input into pieces of whole events,
+//! Cutting the events of a HepMC2, HepMC3 or LHE input into pieces of whole events,
 //! without parsing them, so that several threads can parse the pieces.
 //!
-//! A piece starts at an event's first line (`E ` in HepMC2; in LHE `<event`
-//! at a line start right after a line ending in `</event>`) and ends before
+//! A piece starts at an event's first line (`E ` in HepMC2 and HepMC3; in
+//! LHE `<event` at a line start, indented or not, after a line ending in
+//! `</event>` and blank lines) and ends before
 //! the next piece's. Its bytes are followed by a copy of the next piece's
 //! first line, so that a reader of the piece sees what follows its last event
 //! exactly as a reader of the whole input would (a truncated HepMC2 event is
@@ -17,8 +18,8 @@ use std::io::Read;
 /// How a split point is recognised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Boundary {
-    /// A line starting with `E `.
-    HepMC2,
+    /// A line starting with `E ` (HepMC2 and HepMC3).
+    ELine,
     /// A line starting with `<event` (then `>` or a blank), after a line ending in `</event>`.
     Lhe,
 }
@@ -111,7 +112,7 @@ impl Splitter {
     fn find_split(&self, from: usize) -> Option<usize> {
         let carry = &self.carry[..self.filled];
         match self.boundary {
-            Boundary::HepMC2 => {
+            Boundary::ELine => {
                 let start = from.max(1) - 1;
                 let i = memmem::find(carry.get(start..)?, b"\nE ")?;
                 Some(start + i + 1)
@@ -149,7 +150,7 @@ impl Splitter {
             return 0;
         }
         match self.boundary {
-            Boundary::HepMC2 => {
+            Boundary::ELine => {
                 u64::from(bytes.starts_with(b"E "))
                     + memmem::find_iter(bytes, b"\nE ").count() as u64
             }
@@ -222,7 +223,7 @@ impl Splitter {
                     "no event boundary within {} MiB ({}): the input cannot be cut for parallel parsing; use --threads 1",
                     MAX_PIECE >> 20,
                     match self.boundary {
-                        Boundary::HepMC2 => "expected a line starting with 'E '",
+                        Boundary::ELine => "expected a line starting with 'E '",
                         Boundary::Lhe => "expected '<event>' at the start of the line after '</event>'",
                     }
                 ));
@@ -286,7 +287,7 @@ mod tests {
         text.extend_from_slice(b"HepMC::IO_GenEvent-END_EVENT_LISTING\n");
         for target in [1, 10, 100, 1000, 1 << 20] {
             for step in [1, 7, 4096] {
-                let ps = pieces(&text, Boundary::HepMC2, target, step);
+                let ps = pieces(&text, Boundary::ELine, target, step);
                 let mut joined = Vec::new();
                 let mut events = 0;
                 for (k, p) in ps.iter().enumerate() {
@@ -344,14 +345,14 @@ mod tests {
                 Ok(6)
             }
         }
-        let mut s = Splitter::new(Box::new(Fails(false)), Boundary::HepMC2, true);
+        let mut s = Splitter::new(Box::new(Fails(false)), Boundary::ELine, true);
         let p = s.next_piece(1 << 20, Vec::new()).unwrap().unwrap();
         assert!(p.last && &p.bytes[..p.end] == b"E 1\nP " && p.events == 1);
         assert_eq!(p.read_error.unwrap().to_string(), "disk on fire");
         assert!(s.next_piece(1, Vec::new()).unwrap().is_none());
 
         let big = std::io::repeat(b'x').take(MAX_PIECE as u64 + (1 << 20));
-        let mut s = Splitter::new(Box::new(big), Boundary::HepMC2, false);
+        let mut s = Splitter::new(Box::new(big), Boundary::ELine, false);
         let e = s.next_piece(1, Vec::new()).err().unwrap();
         assert!(e.contains("no event boundary within 64 MiB"), "{e}");
     }

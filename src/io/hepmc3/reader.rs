@@ -52,6 +52,33 @@ pub struct Reader<R> {
     /// Whitespace-separated reading of a names line that had a single name
     /// with spaces, kept until the first event's weights decide.
     ws_names: Option<Vec<String>>,
+    /// Changes of the run information and listing state (see [`Reader::names_generation`]).
+    generation: u64,
+}
+
+/// The state of a [`Reader`] between two events ([`Reader::snapshot`]).
+#[derive(Clone)]
+pub struct Snapshot {
+    run: RunInfo,
+    after_footer: bool,
+    ws_names: Option<Vec<String>>,
+}
+
+impl Reader<std::io::Empty> {
+    /// A reader of pieces of an input ([`Reader::reset_fragment`]) in the
+    /// state another reader of it was in.
+    pub fn fragments(source: &str, snapshot: &Snapshot) -> Self {
+        Reader {
+            lines: LineReader::new(std::io::empty(), source),
+            run: snapshot.run.clone(),
+            links: Box::default(),
+            events: 0,
+            after_footer: snapshot.after_footer,
+            failed: false,
+            ws_names: snapshot.ws_names.clone(),
+            generation: 0,
+        }
+    }
 }
 
 impl<R: BufRead> Reader<R> {
@@ -66,10 +93,69 @@ impl<R: BufRead> Reader<R> {
             after_footer: false,
             failed: false,
             ws_names: None,
+            generation: 0,
         };
         reader.read_header()?;
         reader.read_run_info(false)?;
         Ok(reader)
+    }
+
+    /// What later events are read with ([`Reader::fragments`]).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            run: self.run.clone(),
+            after_footer: self.after_footer,
+            ws_names: self.ws_names.clone(),
+        }
+    }
+
+    /// Grows whenever the run information or the listing state change (run
+    /// lines between events, markers, weight names decided by the first
+    /// event): equal before and after an event that left them as they were.
+    pub fn names_generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Lines read so far, a line pushed back not counted (where the bytes of
+    /// [`Reader::into_inner`] start).
+    pub fn lines_consumed(&self) -> u64 {
+        self.lines.lines_consumed()
+    }
+
+    /// Bytes of the current piece read so far (see [`Reader::reset_fragment`]).
+    pub fn fragment_consumed(&self) -> usize {
+        self.lines.bytes_consumed()
+    }
+
+    /// Give back the underlying reader, with the bytes read ahead but not
+    /// yet parsed in front of it.
+    pub fn into_inner(self) -> std::io::Chain<std::io::Cursor<Vec<u8>>, R> {
+        self.lines.into_inner()
+    }
+
+    /// Read the piece `bytes[..len]` of an input next (then the next piece's
+    /// first line, up to `end`): it starts at a line start between events,
+    /// `line` lines and `events` events into the input; `read_error` is what
+    /// the input raised after these bytes. Lines and events are numbered as
+    /// in the whole input.
+    pub fn reset_fragment(
+        &mut self,
+        bytes: Vec<u8>,
+        len: usize,
+        end: usize,
+        line: u64,
+        events: u64,
+        read_error: Option<std::io::Error>,
+    ) {
+        self.lines.reset_fragment(bytes, len, end, line, read_error);
+        self.lines.event = events;
+        self.events = events;
+        self.failed = false;
+    }
+
+    /// The buffer of the last fragment, for reuse.
+    pub fn take_fragment(&mut self) -> Vec<u8> {
+        self.lines.take_fragment()
     }
 
     /// Run information: weight names, tools, run attributes, the file's version.
@@ -146,6 +232,7 @@ impl<R: BufRead> Reader<R> {
                 self.lines.push_back();
                 return Ok(());
             }
+            self.generation += 1;
             if fresh {
                 let version = std::mem::take(&mut self.run.format_version);
                 self.run = RunInfo {
@@ -216,7 +303,14 @@ impl<R: BufRead> Reader<R> {
                 )));
             }
             match record_type(line) {
-                Some(b'E') => break,
+                Some(b'E') => {
+                    if self.lines.beyond_fragment() {
+                        // the next piece's first event: the end of this one
+                        self.lines.push_back();
+                        return Ok(false);
+                    }
+                    break;
+                }
                 Some(b'W' | b'T' | b'A') => {
                     self.lines.push_back();
                     self.read_run_info(true)?;
@@ -277,6 +371,7 @@ impl<R: BufRead> Reader<R> {
 
     /// A `HepMC::` line between events.
     fn marker(&mut self) -> Result<()> {
+        self.generation += 1;
         let line = self.lines.current().trim_ascii_end();
         if line == END.as_bytes() {
             self.after_footer = true;
@@ -363,6 +458,7 @@ impl<R: BufRead> Reader<R> {
             }
         }
         if let Some(names) = self.ws_names.take() {
+            self.generation += 1;
             if event.weights.len() == names.len()
                 && event.weights.len() != self.run.weight_names.len()
             {
