@@ -15,7 +15,7 @@ for c in "${QUIRK_CORPUS:-}" "$repo/../shared/corpus" /work/shared/corpus; do
 done
 [ -n "$corpus" ] || echo "NOTICE: corpus not found, seeding from the fixtures only"
 out="$here/corpus"
-mkdir -p "$out"/{lhe,hepmc2,hepmc3,lhco,table,scan,detect}
+mkdir -p "$out"/{lhe,hepmc2,hepmc3,lhco,table,scan,detect,pieces}
 
 python3 - "$corpus" "$repo" "$out" <<'PY'
 import gzip, hashlib, os, sys
@@ -102,11 +102,13 @@ if corpus:
                 seed = data if len(data) <= BUDGET else cut_lhe(data)
                 put("lhe", seed, gz=True)
                 put("detect", seed)
+                put("pieces", seed)
             elif b"HepMC::" in data[:4096] or data.lstrip()[:2] == b"E ":
                 target = "hepmc3" if is_hepmc3(data) else "hepmc2"
                 seed = data if len(data) <= BUDGET else cut_hepmc(data)
                 put(target, seed, gz=True)
                 put("detect", seed)
+                put("pieces", seed)
 
 fixtures = os.path.join(repo, "fixtures", "delphes")
 for fn in sorted(os.listdir(fixtures)) if os.path.isdir(fixtures) else []:

@@ -990,7 +990,17 @@ pub(crate) mod ordered {
                 let (shared, queue, make_state) = (&shared, &queue, &make_state);
                 workers.push(scope.spawn(move || {
                     match make_state().and_then(|st| Local::new(id, st, chunks.local(), spec)) {
-                        Ok(mut local) => shared.work(queue, &mut local),
+                        Ok(mut local) => {
+                            // a panic must stop the run, not leave the others waiting
+                            // for its batch (the reading thread may be at a barrier)
+                            let run =
+                                std::panic::AssertUnwindSafe(|| shared.work(queue, &mut local));
+                            if std::panic::catch_unwind(run).is_err() {
+                                shared.fail(Error::Usage(
+                                    "internal: a worker thread panicked".into(),
+                                ));
+                            }
+                        }
                         Err(e) => shared.fail(e),
                     }
                 }));

@@ -166,6 +166,7 @@ fn target_fn(target: &str) -> fn(&[u8]) {
         "table" => harness::table,
         "scan" => harness::scan,
         "detect" => harness::detect,
+        "pieces" => harness::pieces,
         other => panic!("{other}: no such fuzz target"),
     }
 }

@@ -295,3 +295,66 @@ pub fn detect(data: &[u8]) {
         }
     }
 }
+
+/// `quirk-convert --threads` in pieces ([`quirk_merge::convert`] with `piece_bytes`): an
+/// event file (HepMC2, HepMC3, LHE; gzip or not) converted to HepMC3 on one thread and on
+/// two, with pieces of 1-64 bytes (from the first byte of the input) and of 4 kB, gives the
+/// same bytes and summary, or the same error.
+pub fn pieces(data: &[u8]) {
+    use quirk_merge::convert::{self, ConvertOptions};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static RUN: AtomicU64 = AtomicU64::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "quirk-fuzz-pieces-{}-{}",
+        std::process::id(),
+        RUN.fetch_add(1, Ordering::Relaxed)
+    ));
+    if std::fs::create_dir_all(&dir).is_err() {
+        return;
+    }
+    let (input, output) = (dir.join("in"), dir.join("out.hepmc3"));
+    let (input, output) = (input.to_str().unwrap(), output.to_str().unwrap());
+    let detected = std::fs::write(input, data)
+        .ok()
+        .and_then(|()| input::open_detect(input).ok())
+        .map(|(_, f)| f);
+    if matches!(
+        detected,
+        Some(Format::HepMC2 | Format::HepMC3 | Format::Lhe)
+    ) {
+        let run = |threads: usize, piece_bytes: usize| {
+            let _ = std::fs::remove_file(output);
+            let opts = ConvertOptions {
+                to: Some(Format::HepMC3),
+                threads,
+                piece_bytes,
+                ..Default::default()
+            };
+            convert::convert(&[input.to_string()], output, &opts)
+                .map(|s| (s, std::fs::read(output).unwrap_or_default()))
+                .map_err(|e| e.to_string())
+        };
+        let one = run(1, 0);
+        let small = 1 + usize::from(data.first().copied().unwrap_or(0) % 64);
+        for piece_bytes in [small, 4096] {
+            let many = run(2, piece_bytes);
+            match (&one, &many) {
+                (Ok(a), Ok(b)) => assert!(
+                    a == b,
+                    "pieces of {piece_bytes}: {:?} and {} bytes against {:?} and {} bytes",
+                    b.0,
+                    b.1.len(),
+                    a.0,
+                    a.1.len()
+                ),
+                (Err(a), Err(b)) => assert_eq!(a, b, "pieces of {piece_bytes}"),
+                _ => panic!(
+                    "pieces of {piece_bytes}: {:?} against {:?}",
+                    many.as_ref().map(|x| &x.0),
+                    one.as_ref().map(|x| &x.0)
+                ),
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -171,9 +171,7 @@ impl Pieces<'_> {
         }
         result
     }
-}
 
-impl Pieces<'_> {
     /// See [`ordered::Chunks::rebase`].
     fn rebase_on(&self, assumed: &Ctx, after: &Ctx, now: &Ctx, ok: bool) -> Option<Ctx> {
         if assumed.input != now.input {
