@@ -637,6 +637,53 @@ fn convert_accounts_for_every_event_read() {
     assert_eq!(numbers, [5, 6, 1, 2, 3]);
 }
 
+/// A pipe as input (`<(zcat events.lhe.gz)`), with threads: read once, as it
+/// comes (the pieces need a regular file; a pipe takes the other parallel path).
+#[test]
+fn convert_reads_a_pipe_with_threads_like_a_file() {
+    let dir = tempdir();
+    let text = production_lhe(300, &[]);
+    let prod = file(dir.path(), "prod.lhe", &text);
+    let one = dir.path().join("one.hepmc3");
+    let r = run(
+        CONVERT,
+        &[path_str(&prod), path_str(&one), "--threads", "1", "-q"],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let fifo = dir.path().join("fifo");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("NOTICE: mkfifo not available: pipe input not tested");
+        return;
+    }
+    let writer = {
+        let (fifo, text) = (fifo.clone(), text.clone());
+        std::thread::spawn(move || std::fs::write(fifo, text))
+    };
+    let two = dir.path().join("two.hepmc3");
+    let mut child = Command::new(CONVERT)
+        .args([path_str(&fifo), path_str(&two), "--threads", "2", "-q"])
+        .stdin(Stdio::null())
+        .spawn()
+        .unwrap();
+    // a pipe opened twice would wait for a second writer forever: fail instead
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            let _ = child.kill();
+            let _ = std::fs::OpenOptions::new().write(true).open(&fifo); // unblock
+            panic!("quirk-convert on a pipe did not finish in 60 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    writer.join().unwrap().unwrap();
+    assert!(status.success());
+    assert!(std::fs::read(&one).unwrap() == std::fs::read(&two).unwrap());
+}
+
 // ---------------------------------------------------------------------------
 // Outputs
 

@@ -172,4 +172,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 4;
+const FIXTURES: usize = 5;

@@ -392,6 +392,29 @@ fn convert_in_pieces_is_the_sequential_conversion() {
         "cat.hepmc2",
         &format!("{listing}{}", listing.replace("\nE ", "\n\nE ")),
     );
+    // LHE: a comment between events 10 and 11 that holds event-like lines, and
+    // an epilogue that does: the splitter cuts inside them, the readers must not
+    let commented = edited_lhe(|e, block| {
+        if e == 10 {
+            format!(
+                "{block}<!-- a commented event\n</event>\n<event>\n{}-->\n",
+                block.split_once('\n').unwrap().1
+            )
+        } else {
+            block.to_string()
+        }
+    });
+    let commented = commented.replace(
+        "</LesHouchesEvents>\n",
+        &format!(
+            "</LesHouchesEvents>\n{}",
+            edited_lhe(|_, b| b.to_string())
+                .split_once("<event>")
+                .unwrap()
+                .1
+        ),
+    );
+    let commented = write("commented.lhe", &commented);
     // HepMC3 (the HepMC2 one converted): a tool line between events 20 and 21,
     // and two listings one after the other
     let h3 = dir.path().join("names.hepmc3");
@@ -421,6 +444,8 @@ fn convert_in_pieces_is_the_sequential_conversion() {
         (vec![cat.clone()], Format::HepMC3, 100),
         (vec![hepmc3.clone()], Format::HepMC2, 100),
         (vec![hepmc3.clone()], Format::HepMC3, 100),
+        (vec![commented.clone()], Format::HepMC3, 300),
+        (vec![commented.clone()], Format::Lhe, 300),
     ] {
         for opts in [&plain, &skip_renumber] {
             let opts = ConvertOptions {
@@ -432,6 +457,25 @@ fn convert_in_pieces_is_the_sequential_conversion() {
             assert_eq!(s.read, events);
             assert_eq!(s.written, s.read - opts.skip);
         }
+    }
+    // HepMC2 cross sections only in events 1 and 3 (the run written takes the
+    // latest C line read): written to LHE, whose <init> shows them
+    let sparse_xs = write(
+        "sparse_xs.hepmc2",
+        &edited_hepmc2(|e, line| match (e, line.starts_with("C ")) {
+            (3, true) => Some("C 2.5 0.5".into()),
+            (1, true) | (_, false) => Some(line.to_string()),
+            _ => None,
+        }),
+    );
+    for skip in [0, 2, 4, 49, 10_000] {
+        let opts = ConvertOptions {
+            skip,
+            to: Some(Format::Lhe),
+            ..Default::default()
+        };
+        convert_in_pieces(dir.path(), std::slice::from_ref(&sparse_xs), "out", &opts)
+            .unwrap_or_else(|e| panic!("skip {skip}: {e}"));
     }
     // every event skipped: the run of the input's end is written
     let all = ConvertOptions {

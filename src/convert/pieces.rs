@@ -23,12 +23,14 @@ use std::sync::{Arc, Mutex};
 /// Bytes per piece: about 1 MB of output, a millisecond or two of parsing.
 const PIECE_BYTES: usize = 1 << 20;
 
-/// True when every input can be read in pieces (HepMC2, HepMC3 or LHE files, not
-/// standard input, which the format check would consume).
+/// True when every input can be read in pieces: regular files of HepMC2,
+/// HepMC3 or LHE (not standard input or a pipe such as `<(zcat ..)`, which
+/// the format check would consume).
 pub(super) fn applicable(inputs: &[String]) -> bool {
     !inputs.is_empty()
         && inputs.iter().all(|path| {
             path != "-"
+                && std::fs::metadata(path).is_ok_and(|m| m.is_file())
                 && io::input::open_detect(path)
                     .is_ok_and(|(_, f)| matches!(f, Format::HepMC2 | Format::HepMC3 | Format::Lhe))
         })
@@ -57,6 +59,15 @@ struct Ctx {
     /// Events still to pass over (`--skip`).
     skip_left: u64,
     known: Arc<Known>,
+    /// HepMC2: the run's processes as the latest `C` line before the piece
+    /// left them (history, not state: they change with every event, and
+    /// matter only where the run written is taken from the reader).
+    processes: Option<Arc<Vec<crate::event::Process>>>,
+    /// After a piece: it had a `C` line (so `processes` is its own).
+    saw_processes: bool,
+    /// After a piece: the run written was taken from the reader's processes
+    /// without a `C` line of the event itself.
+    used_processes: bool,
 }
 
 struct Chunk {
@@ -107,6 +118,11 @@ impl Pieces<'_> {
             .map(|(kind, m)| std::io::Error::new(*kind, m.clone()));
         let bytes = std::mem::take(&mut piece.bytes);
         reader.reset(bytes, piece.len, piece.end, at.line, at.events, read_error);
+        if let Some(p) = &at.processes {
+            reader.set_run_processes(p);
+        }
+        at.saw_processes = false;
+        at.used_processes = false;
         let event = &mut local.event;
         let result = (|| -> Result<()> {
             loop {
@@ -134,6 +150,10 @@ impl Pieces<'_> {
                     at.skip_left -= 1;
                     continue;
                 }
+                if at.known.run.is_none() && event.cross_section.is_none() {
+                    // the run written gets the processes of an earlier C line
+                    at.used_processes = true;
+                }
                 let known_names = at.known.run.as_ref().map(|r| &r.weight_names);
                 if known_names.is_none_or(|n| *n != reader.run_info().weight_names) {
                     // what the sequential conversion does for every event (a no-op
@@ -156,9 +176,16 @@ impl Pieces<'_> {
             }
         })();
         at.line = reader.lines_consumed();
+        if let Some(p) = reader.run_processes() {
+            if at.processes.as_deref().is_none_or(|q| q != p) {
+                at.processes = Some(Arc::new(p.to_vec()));
+                at.saw_processes = true;
+            }
+        }
         piece.bytes = reader.take();
         if result.is_ok() && piece.last && at.known.run.is_none() {
             // nothing written from this input or before: the run is its reader's at its end
+            at.used_processes = true;
             at.version += 1;
             at.known = Arc::new(Known {
                 reader: reader.state(),
@@ -194,11 +221,19 @@ impl Pieces<'_> {
         if self.renumber && assumed.written != now.written {
             return None;
         }
+        if after.used_processes && assumed.processes != now.processes {
+            return None;
+        }
         Some(Ctx {
             line: now.line + (after.line - assumed.line),
             events: now.events + (after.events - assumed.events),
             read: now.read + (after.read - assumed.read),
             written: now.written + (after.written - assumed.written),
+            processes: if after.saw_processes {
+                after.processes.clone()
+            } else {
+                now.processes.clone()
+            },
             ..after.clone()
         })
     }
@@ -335,6 +370,10 @@ pub(super) fn convert(
                 let (state, lines, boundary, rest) = reader.into_pieces().ok_or_else(|| {
                     Error::Usage(format!("internal: {path} cannot be read in pieces"))
                 })?;
+                let header_processes = match &state {
+                    ReaderState::HepMC2(run) => Some(Arc::new(run.processes.clone())),
+                    _ => None,
+                };
                 let before = next.as_ref();
                 next = Some(Ctx {
                     input: next_input,
@@ -348,6 +387,9 @@ pub(super) fn convert(
                         reader: state,
                         run: before.and_then(|c| c.known.run.clone()),
                     }),
+                    processes: header_processes,
+                    saw_processes: false,
+                    used_processes: false,
                 });
                 // events are predicted only where positions matter for more than errors
                 let count = pieces.numbered[next_input] || opts.renumber || skip > 0;

@@ -114,6 +114,23 @@ impl Fragments {
         }
     }
 
+    /// HepMC2: the run's processes (cross section of the latest `C` line) as
+    /// the events before the piece left them; `None` for the other formats,
+    /// whose run information no event changes.
+    pub fn run_processes(&self) -> Option<&[crate::event::Process]> {
+        match self {
+            Fragments::HepMC2(r) => Some(&r.run_info().processes),
+            _ => None,
+        }
+    }
+
+    /// HepMC2: start the piece with these run processes (see [`Fragments::run_processes`]).
+    pub fn set_run_processes(&mut self, processes: &[crate::event::Process]) {
+        if let Fragments::HepMC2(r) = self {
+            r.set_run_processes(processes);
+        }
+    }
+
     /// Bytes of the current piece read so far.
     pub fn consumed(&self) -> usize {
         match self {

@@ -150,6 +150,13 @@ impl<R: BufRead> Reader<R> {
         self.events_read = events;
     }
 
+    /// Set the run's processes (the cross section of the latest `C` line) a
+    /// piece starts with: they depend on every event before it.
+    pub fn set_run_processes(&mut self, processes: &[Process]) {
+        self.run.processes.clear();
+        self.run.processes.extend_from_slice(processes);
+    }
+
     /// The buffer of the last fragment, for reuse.
     pub fn take_fragment(&mut self) -> Vec<u8> {
         self.lines.take_fragment()

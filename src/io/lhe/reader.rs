@@ -137,6 +137,10 @@ struct State {
     beams: [Particle; 2],
     events: u64,
     done: bool,
+    /// Between events, inside a `<!--` comment not closed yet.
+    in_comment: bool,
+    /// After `</LesHouchesEvents>`.
+    in_epilogue: bool,
     mothup: Vec<[i32; 2]>,
     vertex_keys: Vec<[i32; 2]>,
     positional: Vec<f64>,
@@ -213,6 +217,8 @@ impl<R: BufRead> Reader<R> {
                 beams,
                 events: 0,
                 done: false,
+                in_comment: false,
+                in_epilogue: false,
                 mothup: Vec::new(),
                 vertex_keys: Vec::new(),
                 positional: Vec::new(),
@@ -231,11 +237,14 @@ impl<R: BufRead> Reader<R> {
         }
     }
 
-    /// Grows whenever the weights known to the reader change (a name met for
-    /// the first time, a new positional slot): equal before and after an
-    /// event that left them as they were.
+    /// Changes whenever the state later events are read in changes (a weight
+    /// name met for the first time, a new positional slot, a comment between
+    /// events left open, the epilogue begun): equal before and after an event that left it as it was.
     pub fn names_generation(&self) -> u64 {
-        self.run.weight_names.len() as u64 + ((self.state.positional_slots.len() as u64) << 32)
+        self.run.weight_names.len() as u64
+            + ((self.state.positional_slots.len() as u64) << 32)
+            + (u64::from(self.state.in_epilogue) << 62)
+            + (u64::from(self.state.in_comment) << 63)
     }
 
     /// Bytes of the current piece read so far (see [`Reader::reset_fragment`]).
@@ -304,6 +313,11 @@ impl<R: BufRead> Reader<R> {
         if self.state.done {
             return Ok(false);
         }
+        if self.state.in_epilogue {
+            // a piece that starts inside the epilogue
+            self.read_epilogue(String::new())?;
+            return Ok(false);
+        }
         if !self.find_event(&mut extra)? {
             return Ok(false);
         }
@@ -332,29 +346,28 @@ impl<R: BufRead> Reader<R> {
 
     /// Skip to the next `<event>` tag; false at `</LesHouchesEvents>` or the end of input.
     fn find_event(&mut self, extra: &mut LheEventExtra) -> Result<bool> {
-        let mut in_comment = false;
         let mut open_tag = false;
         loop {
-            let Some(line) = self.lines.next_line()? else {
+            if self.lines.next_line()?.is_none() {
                 self.state.done = true;
                 if open_tag {
                     return Err(self.lines.truncated("the input ends inside a tag"));
                 }
                 return Ok(false);
-            };
-            let t = line.trim_ascii_start();
+            }
+            if self.lines.beyond_fragment() {
+                // the next piece's first line: the end of this one (where the
+                // next one starts, in a comment or not)
+                self.lines.push_back();
+                return Ok(false);
+            }
+            let t = self.lines.current().trim_ascii_start();
             open_tag = t.first() == Some(&b'<') && tag_end(t).is_none();
-            if in_comment {
-                in_comment = memmem::find(t, b"-->").is_none();
+            if self.state.in_comment {
+                self.state.in_comment = memmem::find(t, b"-->").is_none();
                 continue;
             }
             if is_tag(t, b"event") {
-                if self.lines.beyond_fragment() {
-                    // the next piece's first event: the end of this one
-                    self.lines.push_back();
-                    return Ok(false);
-                }
-                let t = self.lines.current().trim_ascii_start();
                 let Some((attrs, end)) = tag_attributes(t, 5) else {
                     return Err(self
                         .lines
@@ -376,32 +389,57 @@ impl<R: BufRead> Reader<R> {
                 return Ok(false);
             }
             if t.starts_with(b"<!--") {
-                in_comment = memmem::find(&t[4..], b"-->").is_none();
+                self.state.in_comment = memmem::find(&t[4..], b"-->").is_none();
             }
         }
     }
 
-    fn read_epilogue(&mut self, mut epilogue: String) -> Result<()> {
-        self.state.done = true;
-        while let Some(line) = self.lines.next_line()? {
+    /// The text after `</LesHouchesEvents>` (`first`: what followed the tag on
+    /// its line), up to the end of input or of the current piece.
+    fn read_epilogue(&mut self, first: String) -> Result<()> {
+        self.state.in_epilogue = true;
+        let mut epilogue = self
+            .run
+            .lhe
+            .as_mut()
+            .map(|l| std::mem::take(&mut l.epilogue))
+            .unwrap_or_default();
+        epilogue.push_str(&first);
+        let result = self.epilogue_lines(&mut epilogue);
+        if let Some(lhe) = self.run.lhe.as_mut() {
+            lhe.epilogue = epilogue;
+        }
+        result
+    }
+
+    fn epilogue_lines(&mut self, epilogue: &mut String) -> Result<()> {
+        loop {
+            if self.lines.next_line()?.is_none() {
+                self.state.done = true;
+                return Ok(());
+            }
+            if self.lines.beyond_fragment() {
+                // the next piece's first line: it goes on in the epilogue
+                self.lines.push_back();
+                return Ok(());
+            }
+            let line = self.lines.current();
             if is_tag(line.trim_ascii_start(), b"LesHouchesEvents") {
+                self.state.done = true;
                 return Err(self.lines.error(
                     "a second <LesHouchesEvents> document follows the first: concatenated LHE files are not read; convert them one by one",
                 ));
             }
-            push_lossy(&mut epilogue, line);
+            push_lossy(epilogue, line);
             epilogue.push('\n');
             if epilogue.len() > MAX_EPILOGUE {
+                self.state.done = true;
                 return Err(self.lines.error(format!(
                     "more than {} MiB of text after </LesHouchesEvents>",
                     MAX_EPILOGUE >> 20
                 )));
             }
         }
-        if let Some(lhe) = self.run.lhe.as_mut() {
-            lhe.epilogue = epilogue;
-        }
-        Ok(())
     }
 
     /// Read the event after its `<event>` tag up to and including `</event>`.
