@@ -108,7 +108,8 @@ impl<R: BufRead> Reader<R> {
         }
     }
 
-    /// Counts the changes of [`RunInfo::weight_names`] made by `N` lines:
+    /// Counts the changes of [`RunInfo::weight_names`] made by `N` lines (and
+    /// the version a headerless stream learns from a later version line):
     /// equal before and after an event when it left them as they were.
     pub fn names_generation(&self) -> u64 {
         self.names_generation
@@ -269,6 +270,8 @@ impl<R: BufRead> Reader<R> {
                 if self.run.format_version.is_empty() {
                     self.run.format_version =
                         String::from_utf8_lossy(trim(&line[VERSION.len()..])).into_owned();
+                    // (part of the run written: later pieces must know it)
+                    self.names_generation += 1;
                 }
                 continue;
             }
