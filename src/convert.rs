@@ -248,9 +248,13 @@ fn convert_parallel(
     use std::sync::{Arc, Mutex};
     let format = output_format(output, opts.to)?;
     let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
-    if max_events.is_none() && pieces::applicable(inputs) {
+    let in_pieces = max_events
+        .is_none()
+        .then(|| pieces::applicable(inputs))
+        .flatten();
+    if let Some(input_formats) = in_pieces {
         // parsing in the workers too
-        let (summary, _) = pieces::convert(inputs, output, opts, format, skip)?;
+        let (summary, _) = pieces::convert(inputs, output, opts, format, skip, &input_formats)?;
         check_accounting(&summary, opts)?;
         return Ok(summary);
     }
@@ -330,22 +334,28 @@ fn convert_parallel(
             return Ok(Some(item));
         }
     };
-    // the event is written as read: swapped in, not copied (the worker's last
-    // event goes back to the reading thread with the item)
-    let process = |_: &mut (), item: &mut ordered::Item, out: &mut Event| -> Result<()> {
-        std::mem::swap(out, &mut item.event);
-        Ok(())
-    };
     ordered::run(
         &spec,
         source,
         || Ok(()),
-        process,
+        write_as_read,
         |_| false,
         |_| Ok(()),
         &end_run,
     )?;
     Ok(summary)
+}
+
+/// The pipeline's processing for a conversion: the event is written as read,
+/// swapped in, not copied (the worker's last event goes back to the reading
+/// thread with the item).
+fn write_as_read(
+    _: &mut (),
+    item: &mut crate::pipeline::ordered::Item,
+    out: &mut Event,
+) -> Result<()> {
+    std::mem::swap(out, &mut item.event);
+    Ok(())
 }
 
 /// The run information of a join and, when the inputs' cross sections were

@@ -12,10 +12,11 @@
 //! output, the errors and their positions are those of the sequential
 //! conversion.
 
-use super::{prepare_event, update_run, ConvertOptions, ConvertSummary};
+use super::{prepare_event, update_run, write_as_read, ConvertOptions, ConvertSummary};
 use crate::error::{Error, Position, Result};
 use crate::event::{Event, RunInfo};
 use crate::io::split::{Piece, Splitter};
+use crate::io::text::Fragment;
 use crate::io::{self, Format, Fragments, ReaderState};
 use crate::pipeline::ordered;
 use std::sync::{Arc, Mutex};
@@ -23,17 +24,23 @@ use std::sync::{Arc, Mutex};
 /// Bytes per piece: about 1 MB of output, a millisecond or two of parsing.
 const PIECE_BYTES: usize = 1 << 20;
 
-/// True when every input can be read in pieces: regular files of HepMC2,
-/// HepMC3 or LHE (not standard input or a pipe such as `<(zcat ..)`, which
-/// the format check would consume).
-pub(super) fn applicable(inputs: &[String]) -> bool {
-    !inputs.is_empty()
-        && inputs.iter().all(|path| {
-            path != "-"
-                && std::fs::metadata(path).is_ok_and(|m| m.is_file())
-                && io::input::open_detect(path)
-                    .is_ok_and(|(_, f)| matches!(f, Format::HepMC2 | Format::HepMC3 | Format::Lhe))
+/// The input formats when every input can be read in pieces: regular files
+/// of HepMC2, HepMC3 or LHE (not standard input or a pipe such as
+/// `<(zcat ..)`, which the format check would consume).
+pub(super) fn applicable(inputs: &[String]) -> Option<Vec<Format>> {
+    if inputs.is_empty() {
+        return None;
+    }
+    inputs
+        .iter()
+        .map(|path| {
+            if path == "-" || !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+                return None;
+            }
+            let (_, f) = io::input::open_detect(path).ok()?;
+            matches!(f, Format::HepMC2 | Format::HepMC3 | Format::Lhe).then_some(f)
         })
+        .collect()
 }
 
 /// What pieces are parsed with: the reader's state, and the run information
@@ -70,12 +77,6 @@ struct Ctx {
     used_processes: bool,
 }
 
-struct Chunk {
-    piece: Piece,
-    /// The read error after the piece, kept to raise it again when the piece is parsed again.
-    read_error: Option<(std::io::ErrorKind, String)>,
-}
-
 /// A thread's reader of pieces, for the (input, version) it was made for.
 struct Local {
     reader: Option<((usize, u64), Fragments)>,
@@ -101,7 +102,7 @@ impl Pieces<'_> {
     fn parse(
         &self,
         local: &mut Local,
-        chunk: &mut Chunk,
+        piece: &mut Piece,
         at: &mut Ctx,
         emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
     ) -> Result<()> {
@@ -111,13 +112,14 @@ impl Pieces<'_> {
             Some((k, r)) if *k == key => r,
             slot => &mut slot.insert((key, Fragments::new(path, &at.known.reader))).1,
         };
-        let piece = &mut chunk.piece;
-        let read_error = chunk
-            .read_error
-            .as_ref()
-            .map(|(kind, m)| std::io::Error::new(*kind, m.clone()));
-        let bytes = std::mem::take(&mut piece.bytes);
-        reader.reset(bytes, piece.len, piece.end, at.line, at.events, read_error);
+        let fragment = Fragment {
+            bytes: std::mem::take(&mut piece.bytes),
+            len: piece.len,
+            end: piece.end,
+            line: at.line,
+            read_error: piece.read_error.as_ref().map(|e| e.to_io()),
+        };
+        reader.reset(fragment, at.events);
         if let Some(p) = &at.processes {
             reader.set_run_processes(p);
         }
@@ -240,7 +242,7 @@ impl Pieces<'_> {
 }
 
 impl ordered::Chunks for Pieces<'_> {
-    type Chunk = Chunk;
+    type Chunk = Piece;
     type Ctx = Ctx;
     type Local = Local;
 
@@ -254,7 +256,7 @@ impl ordered::Chunks for Pieces<'_> {
     fn expand(
         &self,
         local: &mut Local,
-        chunk: &mut Chunk,
+        chunk: &mut Piece,
         ctx: &Ctx,
         emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
     ) -> (Ctx, Result<()>) {
@@ -285,10 +287,10 @@ impl ordered::Chunks for Pieces<'_> {
         }
     }
 
-    fn recycle(&self, chunk: Chunk) {
+    fn recycle(&self, chunk: Piece) {
         if let Ok(mut s) = self.spare.lock() {
             if s.len() < 8 {
-                s.push(chunk.piece.bytes);
+                s.push(chunk.bytes);
             }
         }
     }
@@ -303,6 +305,7 @@ pub(super) fn convert(
     opts: &ConvertOptions,
     format: Format,
     skip: u64,
+    input_formats: &[Format],
 ) -> Result<(ConvertSummary, u64)> {
     let (_, combined_xs) = if inputs.len() > 1 {
         super::joined_run(inputs)?
@@ -310,10 +313,7 @@ pub(super) fn convert(
         (None, None)
     };
     let end_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
-    let numbered = inputs
-        .iter()
-        .map(|p| Ok(io::input::open_detect(p)?.1 == Format::Lhe))
-        .collect::<Result<Vec<bool>>>()?;
+    let numbered = input_formats.iter().map(|&f| f == Format::Lhe).collect();
     let pieces = Pieces {
         inputs,
         combined_xs,
@@ -343,7 +343,7 @@ pub(super) fn convert(
     let mut writing = skip == 0;
     let mut barrier = false;
     let mut sync = false;
-    let source = |_: Event| -> Result<Option<ordered::Source<Chunk, Ctx>>> {
+    let source = |_: Event| -> Result<Option<ordered::Source<Piece, Ctx>>> {
         loop {
             if std::mem::take(&mut barrier) {
                 sync = true;
@@ -421,7 +421,7 @@ pub(super) fn convert(
                     },
                     message,
                 })?;
-            let Some(mut piece) = piece else {
+            let Some(piece) = piece else {
                 splitter = None;
                 next_input += 1;
                 continue;
@@ -443,7 +443,6 @@ pub(super) fn convert(
             ctx.events += piece.events;
             ctx.read += piece.events;
             ctx.written += piece.events - passed;
-            let read_error = piece.read_error.take().map(|e| (e.kind(), e.to_string()));
             // and so is the piece where writing starts after --skip (its first
             // event written sets the run written)
             let starts_writing = !writing && assumed.skip_left < piece_events;
@@ -451,22 +450,15 @@ pub(super) fn convert(
             if std::mem::take(&mut first_piece) || starts_writing {
                 barrier = true;
             }
-            return Ok(Some(ordered::Source::Chunk(
-                Chunk { piece, read_error },
-                assumed,
-            )));
+            return Ok(Some(ordered::Source::Chunk(piece, assumed)));
         }
     };
     // (no event is read on this thread: items never come)
-    let process = |_: &mut (), item: &mut ordered::Item, out: &mut Event| -> Result<()> {
-        std::mem::swap(out, &mut item.event);
-        Ok(())
-    };
     ordered::run_chunked(
         &spec,
         source,
         || Ok(()),
-        process,
+        write_as_read,
         |_| false,
         |_: ordered::Outcome<()>| Ok(()),
         &pieces,
@@ -496,12 +488,15 @@ mod tests {
             piece_bytes: 700,
             ..opts
         };
+        let inputs = [input.to_string()];
+        let formats = applicable(&inputs).unwrap();
         convert(
-            &[input.to_string()],
+            &inputs,
             out.to_str().unwrap(),
             &opts,
             Format::HepMC3,
             opts.skip,
+            &formats,
         )
         .unwrap()
     }

@@ -96,21 +96,13 @@ impl Fragments {
         }
     }
 
-    /// Read `bytes` next, `line` lines and `events` events into the input
-    /// (see [`hepmc2::Reader::reset_fragment`]).
-    pub fn reset(
-        &mut self,
-        bytes: Vec<u8>,
-        len: usize,
-        end: usize,
-        line: u64,
-        events: u64,
-        read_error: Option<std::io::Error>,
-    ) {
+    /// Read `fragment` next, `events` events into the input (see
+    /// [`hepmc2::Reader::reset_fragment`]).
+    pub fn reset(&mut self, fragment: text::Fragment, events: u64) {
         match self {
-            Fragments::HepMC2(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
-            Fragments::Lhe(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
-            Fragments::HepMC3(r) => r.reset_fragment(bytes, len, end, line, events, read_error),
+            Fragments::HepMC2(r) => r.reset_fragment(fragment, events),
+            Fragments::Lhe(r) => r.reset_fragment(fragment, events),
+            Fragments::HepMC3(r) => r.reset_fragment(fragment, events),
         }
     }
 

@@ -44,7 +44,21 @@ pub struct Piece {
     /// The piece ends with the input (there is no next line after it).
     pub last: bool,
     /// What reading the input raised after the piece's bytes (last pieces only).
-    pub read_error: Option<std::io::Error>,
+    pub read_error: Option<ReadError>,
+}
+
+/// A read error, kept so that it can be raised again: a piece may be parsed twice.
+#[derive(Debug, Clone)]
+pub struct ReadError {
+    pub kind: std::io::ErrorKind,
+    pub message: String,
+}
+
+impl ReadError {
+    /// The error to raise (its message is the original's).
+    pub fn to_io(&self) -> std::io::Error {
+        std::io::Error::new(self.kind, self.message.clone())
+    }
 }
 
 /// Cuts an input into [`Piece`]s.
@@ -57,7 +71,7 @@ pub struct Splitter {
     carry: Vec<u8>,
     filled: usize,
     eof: bool,
-    error: Option<std::io::Error>,
+    error: Option<ReadError>,
     done: bool,
     count: bool,
 }
@@ -101,7 +115,10 @@ impl Splitter {
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
                 Err(e) => {
                     self.eof = true;
-                    self.error = Some(e);
+                    self.error = Some(ReadError {
+                        kind: e.kind(),
+                        message: e.to_string(),
+                    });
                     return false;
                 }
             }
@@ -348,7 +365,7 @@ mod tests {
         let mut s = Splitter::new(Box::new(Fails(false)), Boundary::ELine, true);
         let p = s.next_piece(1 << 20, Vec::new()).unwrap().unwrap();
         assert!(p.last && &p.bytes[..p.end] == b"E 1\nP " && p.events == 1);
-        assert_eq!(p.read_error.unwrap().to_string(), "disk on fire");
+        assert_eq!(p.read_error.unwrap().to_io().to_string(), "disk on fire");
         assert!(s.next_piece(1, Vec::new()).unwrap().is_none());
 
         let big = std::io::repeat(b'x').take(MAX_PIECE as u64 + (1 << 20));

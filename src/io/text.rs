@@ -15,6 +15,19 @@ pub const MAX_LINE_LEN: usize = 64 << 20;
 const LINE_BUFFER: usize = 1 << 20;
 const READ_AT_LEAST: usize = crate::io::input::INPUT_BUFFER;
 
+/// A piece of a larger input for a reader to read on its own
+/// ([`LineReader::reset_fragment`]): it starts at a line start, `line` lines
+/// into the input; `bytes[..len]` is the piece, `bytes[len..end]` the next
+/// piece's first line (seen, never started on), and after `end` comes
+/// `read_error` if the input raised one there, else the end of input.
+pub struct Fragment {
+    pub bytes: Vec<u8>,
+    pub len: usize,
+    pub end: usize,
+    pub line: u64,
+    pub read_error: Option<std::io::Error>,
+}
+
 /// Reads lines from a buffer of its own, filled in large reads; a line is a
 /// slice of that buffer, never copied (only a line that crosses the end of
 /// the buffer is moved to its start). Counts lines, bounds line length, can
@@ -66,21 +79,19 @@ impl<R: BufRead> LineReader<R> {
         }
     }
 
-    /// Read `bytes[..end]` (a piece of a larger input that starts at a line
-    /// start, `line` lines into it) instead of the inner reader, which is
-    /// not read again: lines are numbered from `line + 1`; after the last
-    /// byte comes `read_error` if there is one, as it would in the whole
-    /// input, else the end of input. Lines from `len` on belong to the next
-    /// piece ([`LineReader::beyond_fragment`]). The buffer is used as it is
-    /// (no copy); [`LineReader::take_fragment`] gives it back.
-    pub fn reset_fragment(
-        &mut self,
-        bytes: Vec<u8>,
-        len: usize,
-        end: usize,
-        line: u64,
-        read_error: Option<std::io::Error>,
-    ) {
+    /// Read `fragment` instead of the inner reader, which is not read again:
+    /// lines are numbered from `fragment.line + 1`, the read error comes
+    /// where the whole input would raise it, lines from `len` on belong to
+    /// the next piece ([`LineReader::beyond_fragment`]). The buffer is used
+    /// as it is (no copy); [`LineReader::take_fragment`] gives it back.
+    pub fn reset_fragment(&mut self, fragment: Fragment) {
+        let Fragment {
+            bytes,
+            len,
+            end,
+            line,
+            read_error,
+        } = fragment;
         debug_assert!(len <= end && end <= bytes.len());
         self.end = end.min(bytes.len());
         self.fragment_len = len;

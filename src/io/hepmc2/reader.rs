@@ -126,27 +126,13 @@ impl<R: BufRead> Reader<R> {
         self.lines.lines_consumed()
     }
 
-    /// Events read so far.
-    pub fn events_read(&self) -> u64 {
-        self.events_read
-    }
-
-    /// Read the piece `bytes[..len]` of an input next (then the next piece's first line, up to `end`): it starts at an event's `E`
-    /// line (or a listing marker), `line` lines and `events` events into the
-    /// input, with `self`'s run information in force; `read_error` is what
-    /// the input raised after these bytes. Lines and events are numbered as
+    /// Read the piece `fragment` of an input next: it starts at an event's `E`
+    /// line (or a listing marker), `events` events into the input, with
+    /// `self`'s run information in force. Lines and events are numbered as
     /// in the whole input, so the events and errors are those of reading it
     /// from the start.
-    pub fn reset_fragment(
-        &mut self,
-        bytes: Vec<u8>,
-        len: usize,
-        end: usize,
-        line: u64,
-        events: u64,
-        read_error: Option<std::io::Error>,
-    ) {
-        self.lines.reset_fragment(bytes, len, end, line, read_error);
+    pub fn reset_fragment(&mut self, fragment: crate::io::text::Fragment, events: u64) {
+        self.lines.reset_fragment(fragment);
         self.lines.event = events;
         self.events_read = events;
     }

@@ -133,21 +133,11 @@ impl<R: BufRead> Reader<R> {
         self.lines.into_inner()
     }
 
-    /// Read the piece `bytes[..len]` of an input next (then the next piece's
-    /// first line, up to `end`): it starts at a line start between events,
-    /// `line` lines and `events` events into the input; `read_error` is what
-    /// the input raised after these bytes. Lines and events are numbered as
-    /// in the whole input.
-    pub fn reset_fragment(
-        &mut self,
-        bytes: Vec<u8>,
-        len: usize,
-        end: usize,
-        line: u64,
-        events: u64,
-        read_error: Option<std::io::Error>,
-    ) {
-        self.lines.reset_fragment(bytes, len, end, line, read_error);
+    /// Read the piece `fragment` of an input next: it starts at a line start
+    /// between events, `events` events into the input. Lines and events are
+    /// numbered as in the whole input.
+    pub fn reset_fragment(&mut self, fragment: crate::io::text::Fragment, events: u64) {
+        self.lines.reset_fragment(fragment);
         self.lines.event = events;
         self.events = events;
         self.failed = false;
