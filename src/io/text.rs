@@ -55,6 +55,34 @@ pub struct LineReader<R> {
     pending_error: Option<std::io::Error>,
     /// Lines starting here belong to the next piece (fragments only).
     fragment_len: usize,
+    newline: NewlineFinder,
+}
+
+/// Finds line ends. Most lines of event files are short (20-200 bytes), so
+/// the cost of a search is mostly that of reaching the search: on x86_64
+/// with AVX2 the searcher is chosen once here instead of at every call.
+#[derive(Clone, Copy)]
+struct NewlineFinder {
+    #[cfg(target_arch = "x86_64")]
+    avx2: Option<memchr::arch::x86_64::avx2::memchr::One>,
+}
+
+impl NewlineFinder {
+    fn new() -> Self {
+        NewlineFinder {
+            #[cfg(target_arch = "x86_64")]
+            avx2: memchr::arch::x86_64::avx2::memchr::One::new(b'\n'),
+        }
+    }
+
+    #[inline]
+    fn find(&self, s: &[u8]) -> Option<usize> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(f) = &self.avx2 {
+            return f.find(s);
+        }
+        memchr::memchr(b'\n', s)
+    }
 }
 
 impl<R: BufRead> LineReader<R> {
@@ -76,6 +104,7 @@ impl<R: BufRead> LineReader<R> {
             event: 0,
             pending_error: None,
             fragment_len: usize::MAX,
+            newline: NewlineFinder::new(),
         }
     }
 
@@ -198,7 +227,7 @@ impl<R: BufRead> LineReader<R> {
             return Ok(Some(&self.buf[self.line_start..self.line_end]));
         }
         loop {
-            if let Some(i) = memchr::memchr(b'\n', &self.buf[self.scanned..self.end]) {
+            if let Some(i) = self.newline.find(&self.buf[self.scanned..self.end]) {
                 let stop = self.scanned + i;
                 if stop - self.pos > MAX_LINE_LEN {
                     return Err(self.too_long());

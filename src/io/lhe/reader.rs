@@ -726,7 +726,7 @@ impl State {
     fn slot_for_id(&mut self, id: &[u8], run: &mut RunInfo, weights: &mut Vec<f64>) -> usize {
         let guess = self.next_guess;
         if let Some(name) = run.weight_names.get(guess) {
-            if name.as_bytes() == id {
+            if short_eq(name.as_bytes(), id) {
                 self.next_guess = guess + 1;
                 return guess;
             }
@@ -1731,18 +1731,36 @@ fn lex_fortran(tok: &[u8]) -> Option<(f64, usize)> {
 #[inline]
 fn simple_wgt(r: &[u8]) -> Option<(&[u8], f64, usize)> {
     let rest = r.strip_prefix(b"<wgt id=")?;
-    let q = *rest.first().filter(|&&q| q == b'\'' || q == b'"')?;
-    let close = memchr::memchr(q, &rest[1..])?;
-    let id = &rest[1..1 + close];
-    if id.contains(&b'&') {
+    let (&q, rest) = rest.split_first()?;
+    if q != b'\'' && q != b'"' {
         return None;
     }
-    let after = rest.get(2 + close..)?.strip_prefix(b">")?;
+    // Ids are short (`1`, `mg_reweight_12`): byte by byte, cheaper than a
+    // memchr call; an entity (`&amp;`) needs unescaping, the general path.
+    let mut k = 0;
+    loop {
+        let &b = rest.get(k)?;
+        if b == q {
+            break;
+        }
+        if b == b'&' {
+            return None;
+        }
+        k += 1;
+    }
+    let id = &rest[..k];
+    let after = rest[k + 1..].strip_prefix(b">")?;
     let body = crate::io::text::skip_blanks(after);
     let (value, n) = crate::io::decimal::parse_partial(body)?;
     let tail = crate::io::text::skip_blanks(&body[n..]);
     let tail = tail.strip_prefix(b"</wgt>")?;
     Some((id, value, r.len() - tail.len()))
+}
+
+/// `a == b` for the short strings of weight ids, without a call to memcmp.
+#[inline]
+fn short_eq(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y)
 }
 
 /// The `id` attribute of a `<wgt>` tag; `id='..'` first is the fast path.
@@ -1780,6 +1798,44 @@ mod tests {
             out.push(f.f64("x").unwrap());
         }
         out
+    }
+
+    /// The fast path takes MadGraph's form and leaves everything else to the
+    /// general code (which reads it or says what is wrong).
+    #[test]
+    fn simple_wgt_takes_only_the_plain_form() {
+        let line = b"<wgt id='12'> +8.4983487e+08 </wgt>  <wgt id='13'>1</wgt>";
+        let (id, v, n) = simple_wgt(line).unwrap();
+        assert_eq!((id, v), (&b"12"[..], 8.4983487e8));
+        assert_eq!(&line[n..], b"  <wgt id='13'>1</wgt>");
+        assert_eq!(
+            simple_wgt(b"<wgt id=\"a b\">-1.5</wgt>").map(|r| r.1),
+            Some(-1.5)
+        );
+        assert_eq!(
+            simple_wgt(b"<wgt id=''>2</wgt>").map(|r| (r.0, r.1)),
+            Some((&b""[..], 2.0))
+        );
+        for other in [
+            &b"<wgt id='x&amp;y'>1</wgt>"[..], // an entity: unescaped by the general code
+            b"<wgt id='1\">1</wgt>",           // quotes that do not match
+            b"<wgt id='1'",                    // cut
+            b"<wgt id='1'>1",                  // not closed
+            b"<wgt id='1'>1 </wg>",
+            b"<wgt id='1'>one</wgt>",
+            b"<wgt  id='1'>1</wgt>", // other spacing: the general code
+            b"<wgt id=1>1</wgt>",
+        ] {
+            assert!(
+                simple_wgt(other).is_none(),
+                "{}",
+                String::from_utf8_lossy(other)
+            );
+        }
+        assert!(short_eq(b"mg_reweight_1", b"mg_reweight_1"));
+        assert!(!short_eq(b"mg_reweight_1", b"mg_reweight_2"));
+        assert!(!short_eq(b"1", b"10"));
+        assert!(short_eq(b"", b""));
     }
 
     #[test]

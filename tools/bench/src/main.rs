@@ -368,8 +368,11 @@ fn build_input(source: &Path, format: Format, size: u64, out: &Path) -> Result<B
         w.write_all(b"\n")?;
     }
     w.write_all(&text[body.end..])?;
-    w.flush()?;
-    drop(w);
+    // on disk before anything is timed: the kernel writing back a fresh 200 MB
+    // file took a second core and slowed the first timings by up to 2x
+    w.into_inner()
+        .map_err(|e| anyhow!("writing {}: {}", out.display(), e.error()))?
+        .sync_all()?;
     let bytes = std::fs::metadata(out)?.len();
     std::fs::write(&stamp, format!("{key}\n{events} {} {bytes}\n", body.events))?;
     Ok(BenchInput {
