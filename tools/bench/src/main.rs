@@ -152,6 +152,31 @@ fn best_of<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(Timin
     }
 }
 
+/// Several tools timed in turns: round r runs each once, in order, so that a
+/// slow spell of a shared machine falls on every tool alike rather than on
+/// the one that happened to be running; the best of the rounds for each.
+fn best_of_rounds<T>(
+    repeats: usize,
+    tools: &mut [&mut dyn FnMut() -> Result<T>],
+) -> Result<Vec<(Timing, T)>> {
+    let mut best: Vec<Option<(Timing, T)>> = tools.iter().map(|_| None).collect();
+    for _ in 0..repeats.max(1) {
+        for (f, b) in tools.iter_mut().zip(best.iter_mut()) {
+            let (w0, c0) = (Instant::now(), rusage_seconds(libc::RUSAGE_SELF));
+            let r = f()?;
+            let t = Timing {
+                wall: w0.elapsed().as_secs_f64(),
+                cpu: rusage_seconds(libc::RUSAGE_SELF) - c0,
+            };
+            *b = Some(match b.take() {
+                Some((bt, _)) => (bt.min(t), r),
+                None => (t, r),
+            });
+        }
+    }
+    Ok(best.into_iter().flatten().collect())
+}
+
 /// Best of `repeats` runs of `cat path > /dev/null` (CPU time of the child from RUSAGE_CHILDREN).
 fn cat_time(path: &Path, repeats: usize) -> Result<Timing> {
     let mut best: Option<Timing> = None;
@@ -1055,7 +1080,20 @@ fn run() -> Result<()> {
         cat_time(path, 1)?;
         let t = cat_time(path, repeats)?;
         rep.add(&task, CAT, 0, input.bytes, t);
-        let (t, ours) = best_of(repeats, || ours_read(path))?;
+        // ours and the crate in turns (see best_of_rounds)
+        let mut ours_f = || ours_read(path);
+        let mut crate_f = || match format {
+            Format::HepMC2 => hepmc2_crate_read(path),
+            _ => lhef_crate_read(path),
+        };
+        let has_crate = matches!(format, Format::HepMC2 | Format::Lhe);
+        let mut timed = if has_crate {
+            best_of_rounds(repeats, &mut [&mut ours_f, &mut crate_f])?
+        } else {
+            best_of_rounds(repeats, &mut [&mut ours_f])?
+        };
+        let crate_timed = if has_crate { timed.pop() } else { None };
+        let (t, ours) = timed.pop().context("no run")?;
         rep.add(&task, OURS, ours.events, input.bytes, t);
         rep.check(
             format!(
@@ -1066,7 +1104,7 @@ fn run() -> Result<()> {
         );
         match format {
             Format::HepMC2 => {
-                let (t, c) = best_of(repeats, || hepmc2_crate_read(path))?;
+                let (t, c) = crate_timed.context("no run")?;
                 rep.add(&task, "hepmc2 crate 0.7", c.events, input.bytes, t);
                 rep.check(
                     format!("{task}: hepmc2 crate reads {c:?}, quirk-merge {ours:?}"),
@@ -1074,7 +1112,7 @@ fn run() -> Result<()> {
                 );
             }
             Format::Lhe => {
-                let (t, c) = best_of(repeats, || lhef_crate_read(path))?;
+                let (t, c) = crate_timed.context("no run")?;
                 rep.add(&task, "lhef crate 0.6", c.events, input.bytes, t);
                 rep.check(
                     format!(
@@ -1122,14 +1160,43 @@ fn run() -> Result<()> {
         let one_cycle = ours_write(format, &events, &run, 1, Counter::default())?.0;
         let cycles = size.div_ceil(one_cycle.max(1)).max(1);
         let n_w = cycles * events.len() as u64;
-        let (t, bytes) = best_of(repeats, || {
+        // the hepmc2 crate's writer needs the events in its own form
+        let hev = if format == Format::HepMC2 {
+            let f = BufReader::new(File::open(path)?);
+            hepmc2::Reader::new(f)
+                .take(k)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| anyhow!("hepmc2 crate: {e}"))?
+        } else {
+            Vec::new()
+        };
+        // ours, the floors and the crate's writer in turns (see best_of_rounds)
+        let mut ours_f = || {
             let out = ours_write(format, &events, &run, cycles, sink())?;
             Ok(out.into_inner().map_err(|e| anyhow!("{e}"))?.0)
-        })?;
+        };
+        let mut floor_f = || Ok(floor_write(format, &events, cycles, true));
+        let mut ryu_f = || Ok(floor_write(format, &events, cycles, false));
+        let mut crate_f = || hepmc2_crate_write(&hev, cycles);
+        let mut timed = if format == Format::HepMC2 {
+            best_of_rounds(
+                repeats,
+                &mut [&mut ours_f, &mut floor_f, &mut ryu_f, &mut crate_f],
+            )?
+        } else {
+            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f, &mut ryu_f])?
+        };
+        let crate_timed = if format == Format::HepMC2 {
+            timed.pop()
+        } else {
+            None
+        };
+        let mut timed = timed.into_iter();
+        let (t, bytes) = timed.next().context("no run")?;
         rep.add(&task, OURS, n_w, bytes, t);
-        let (t, fbytes) = best_of(repeats, || Ok(floor_write(format, &events, cycles, true)))?;
+        let (t, fbytes) = timed.next().context("no run")?;
         rep.add(&task, FLOOR, n_w, fbytes, t);
-        let (t, fbytes) = best_of(repeats, || Ok(floor_write(format, &events, cycles, false)))?;
+        let (t, fbytes) = timed.next().context("no run")?;
         rep.add(&task, FLOOR_RYU, n_w, fbytes, t);
         if o.quick {
             let out = o.workdir.join(format!("ours.{fmt}"));
@@ -1147,13 +1214,7 @@ fn run() -> Result<()> {
                 ok.is_ok(),
             );
         }
-        if format == Format::HepMC2 {
-            let f = BufReader::new(File::open(path)?);
-            let hev = hepmc2::Reader::new(f)
-                .take(k)
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| anyhow!("hepmc2 crate: {e}"))?;
-            let (t, b) = best_of(repeats, || hepmc2_crate_write(&hev, cycles))?;
+        if let Some((t, b)) = crate_timed {
             rep.add(&task, "hepmc2 crate 0.7", hev.len() as u64 * cycles, b, t);
             if o.quick {
                 let out = o.workdir.join(format!("ours.{fmt}"));
