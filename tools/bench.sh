@@ -10,8 +10,13 @@
 #                                      then --threads 2 against --threads 1, byte for byte
 #
 #   tools/bench.sh --no-threads        without the thread-scaling table (tools/bench_threads.py)
+#   tools/bench.sh --no-corpus         without the second table, on generator files of the corpus
 #
-# After the reading/writing table, the full run times quirk-merge and quirk-convert with
+# When the corpus is there (../shared/corpus), the full run then repeats the HepMC2 and LHE
+# rows on files as generators write them: Pythia 8 / HepMC 2.06 IO_GenEvent (%.16e floats,
+# hepmc3-tests/inputIO6.hepmc) and MadGraph 3.5.8 LHE with 145 <wgt> weights per event
+# (lhe-real/pylhe-testfile-madgraph5-3.5.8-pp_to_jj.lhe.gz), each repeated to >= 200 MB.
+# After the reading/writing tables, the full run times quirk-merge and quirk-convert with
 # --threads 1 and 2 (tools/bench_threads.py) and prints those ratios too.
 # Other options go to the bench program (tools/bench/src/main.rs):
 #   --repeats N --workdir DIR --only hepmc2,hepmc3,lhe --no-python
@@ -29,6 +34,7 @@ quick=0
 have_hepmc=0
 have_lhe=0
 threads=1
+corpus_rows=1
 workdir=target/bench
 prev=""
 for a in "$@"; do
@@ -37,6 +43,8 @@ for a in "$@"; do
     --hepmc-source) have_hepmc=1 ;;
     --lhe-source) have_lhe=1 ;;
     --no-threads) threads=0 ;;
+    --no-corpus) corpus_rows=0 ;;
+    --only | --hepmc-source | --lhe-source) corpus_rows=0 ;;
   esac
   [ "$prev" = --workdir ] && workdir=$a
   prev=$a
@@ -98,9 +106,23 @@ fi
 if [ "$quick" = 0 ]; then
   bench_args=()
   for a in "$@"; do
-    [ "$a" = --no-threads ] || bench_args+=("$a")
+    case "$a" in --no-threads | --no-corpus) ;; *) bench_args+=("$a") ;; esac
   done
   "$bin" "${extra[@]}" "${bench_args[@]}"
+  if [ "$corpus_rows" = 1 ] && [ -n "$corpus" ]; then
+    io6=$corpus/hepmc3-tests/inputIO6.hepmc
+    mg=$corpus/lhe-real/pylhe-testfile-madgraph5-3.5.8-pp_to_jj.lhe.gz
+    if [ -f "$io6" ] && [ -f "$mg" ]; then
+      py=()
+      for a in "${extra[@]}"; do [ "$a" = --no-python ] && py=(--no-python); done
+      echo
+      echo "## The same on generator files (corpus): Pythia 8 / HepMC 2.06 HepMC2, MadGraph 3.5.8 LHE with 145 weights per event"
+      "$bin" "${py[@]}" "${bench_args[@]}" --workdir "$workdir/corpus" --only hepmc2 --hepmc-source "$io6"
+      "$bin" "${py[@]}" "${bench_args[@]}" --workdir "$workdir/corpus" --only lhe --lhe-source "$mg"
+    else
+      echo "NOTICE: corpus files for the generator-file table missing: table skipped" >&2
+    fi
+  fi
   if [ "$threads" = 1 ]; then
     # --threads 1 against --threads 2 for quirk-merge and quirk-convert, on the inputs just built
     cargo build --quiet --release --bins
