@@ -582,9 +582,9 @@ pub(crate) mod ordered {
             .output_mut()
             .map(|o| o.take_memory())
             .unwrap_or_default();
-        let before = mem.output_mut().map(|o| o.memory_len()).unwrap_or(0);
+        let before = mem.kept_len();
         mem.write_event(ev, run)?;
-        let after = mem.output_mut().map(|o| o.memory_len()).unwrap_or(0);
+        let after = mem.kept_len();
         let event_len = after - before;
         Ok(Some(
             with_header[..with_header.len().saturating_sub(event_len)].to_vec(),
@@ -642,6 +642,8 @@ pub(crate) mod ordered {
         fn new(id: usize, state: S, chunk: L, spec: &OutputSpec) -> Result<Self> {
             let mut mem = AnyWriter::new(Output::memory(), spec.format, spec.write)?;
             mem.skip_header();
+            // batches stay in the writer's buffer: formatted once, never copied
+            mem.keep_events();
             Ok(Local {
                 id,
                 state,
@@ -701,11 +703,7 @@ pub(crate) mod ordered {
                 .ok()
                 .and_then(|mut c| c.pools.get_mut(local.id).and_then(|p| p.pop()))
                 .unwrap_or_default();
-            local
-                .mem
-                .output_mut()
-                .map(|o| o.swap_memory(recycled))
-                .unwrap_or_default()
+            local.mem.take_kept(recycled)
         }
 
         /// Process a batch on this thread and commit it.
@@ -840,11 +838,7 @@ pub(crate) mod ordered {
                             c.writer.is_none(),
                             self.spec,
                         );
-                        let redone = local
-                            .mem
-                            .output_mut()
-                            .map(|o| o.swap_memory(Vec::new()))
-                            .unwrap_or_default();
+                        let redone = local.mem.take_kept(Vec::new());
                         d.owner = local.id;
                         d.bytes = redone;
                         d.header = header;

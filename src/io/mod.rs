@@ -328,13 +328,65 @@ impl AnyWriter {
 
     /// Write one event.
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
+        let before = self.kept_events().map(|k| k.len());
         let result = match self {
             AnyWriter::Lhe(w) => w.write_event(event, run),
             AnyWriter::HepMC2(w) => w.write_event(event, run),
             AnyWriter::HepMC3(w) => w.write_event(event, run),
             AnyWriter::Jsonl(w) => w.write_event(event, run),
         };
+        if result.is_err() {
+            // no part of an event that failed stays among the kept ones
+            if let (Some(n), Some(k)) = (before, self.kept_events()) {
+                k.truncate(n);
+            }
+        }
         result.map_err(|e| self.named(e))
+    }
+
+    /// Keep formatted events in memory for [`AnyWriter::take_kept`] instead of
+    /// writing them to the output (after [`AnyWriter::skip_header`]): the LHE,
+    /// HepMC2 and HepMC3 writers keep them in their own buffer, without a copy;
+    /// JSON Lines writes them to its output, which must be [`Output::memory`].
+    pub fn keep_events(&mut self) {
+        match self {
+            AnyWriter::Lhe(w) => w.keep_events(),
+            AnyWriter::HepMC2(w) => w.keep_events(),
+            AnyWriter::HepMC3(w) => w.keep_events(),
+            AnyWriter::Jsonl(_) => {}
+        }
+    }
+
+    /// The writer's own buffer of kept events, when it keeps them there.
+    fn kept_events(&mut self) -> Option<&mut Vec<u8>> {
+        match self {
+            AnyWriter::Lhe(w) => w.kept(),
+            AnyWriter::HepMC2(w) => w.kept(),
+            AnyWriter::HepMC3(w) => w.kept(),
+            AnyWriter::Jsonl(_) => None,
+        }
+    }
+
+    /// Bytes of the events kept (see [`AnyWriter::keep_events`]).
+    pub fn kept_len(&mut self) -> usize {
+        match self.kept_events() {
+            Some(k) => k.len(),
+            None => self.output_mut().map(|o| o.memory_len()).unwrap_or(0),
+        }
+    }
+
+    /// The events kept, replaced by `buf` (emptied first).
+    pub fn take_kept(&mut self, mut buf: Vec<u8>) -> Vec<u8> {
+        match self.kept_events() {
+            Some(k) => {
+                buf.clear();
+                std::mem::replace(k, buf)
+            }
+            None => self
+                .output_mut()
+                .map(|o| o.swap_memory(buf))
+                .unwrap_or_default(),
+        }
     }
 
     /// Write the file header (and run information) now, if not yet written.
@@ -416,4 +468,62 @@ pub fn create_writer(path: &str, format: Format, options: WriteOptions) -> Resul
 /// Map an I/O error of an output to the library error, keeping the output's name.
 pub(crate) fn out_err(name: &str) -> impl Fn(std::io::Error) -> Error + '_ {
     move |e| Error::io(name, e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Events kept in a writer's buffer are the bytes a writer on a memory
+    /// output gives, and an event that fails leaves nothing among them.
+    #[test]
+    fn kept_events_are_the_written_bytes_without_a_failed_event() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/quirk_pairs_m1000.lhe"
+        );
+        let mut r = open_reader(path).unwrap();
+        let mut events = [Event::new(), Event::new()];
+        for e in events.iter_mut() {
+            assert!(r.read_event(e).unwrap());
+        }
+        let run = r.run_info().clone();
+        // thousands of weights: a line longer than Delphes reads, an error in HepMC
+        let mut bad = events[0].clone();
+        bad.weights = vec![1.0; 5000];
+        for format in [Format::HepMC2, Format::HepMC3, Format::Lhe, Format::Jsonl] {
+            let options = WriteOptions::default();
+            let mut plain = AnyWriter::new(Output::memory(), format, options).unwrap();
+            plain.skip_header();
+            let mut kept = AnyWriter::new(Output::memory(), format, options).unwrap();
+            kept.skip_header();
+            kept.keep_events();
+            for (i, e) in events.iter().enumerate() {
+                plain.write_event(e, &run).unwrap();
+                kept.write_event(e, &run).unwrap();
+                if i == 0 {
+                    let failed = kept.write_event(&bad, &run).is_err();
+                    assert_eq!(
+                        failed,
+                        matches!(format, Format::HepMC2 | Format::HepMC3),
+                        "{format}"
+                    );
+                    if !failed {
+                        plain.write_event(&bad, &run).unwrap();
+                    }
+                }
+            }
+            let want = plain.output_mut().unwrap().take_memory();
+            assert_eq!(kept.kept_len(), want.len(), "{format}");
+            assert!(!want.is_empty());
+            let got = kept.take_kept(Vec::with_capacity(7));
+            assert!(got == want, "{format}");
+            assert_eq!(kept.kept_len(), 0);
+            // the writer goes on in the buffer it was given
+            kept.write_event(&events[1], &run).unwrap();
+            assert!(kept
+                .take_kept(Vec::new())
+                .ends_with(&want[want.len() - 20..]));
+        }
+    }
 }

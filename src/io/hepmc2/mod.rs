@@ -100,9 +100,15 @@ impl BarcodeMap {
 
     /// Forget every entry, keeping the memory.
     pub(crate) fn clear(&mut self) {
-        self.dense[..self.touched].fill(EMPTY);
-        self.touched = 0;
-        self.sparse.clear();
+        // (a map left empty is cleared for every event: no memset calls then;
+        // the hash map's clear writes all its control bytes even when empty)
+        if self.touched > 0 {
+            self.dense[..self.touched].fill(EMPTY);
+            self.touched = 0;
+        }
+        if !self.sparse.is_empty() {
+            self.sparse.clear();
+        }
         self.len = 0;
     }
 

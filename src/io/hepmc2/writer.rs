@@ -63,6 +63,8 @@ pub struct Writer<W: Write> {
     options: WriteOptions,
     buf: Vec<u8>,
     wrote_header: bool,
+    /// Events stay in `buf` (see [`Writer::keep_events`]).
+    keep: bool,
     events_written: u64,
     lines_written: u64,
     scratch: Box<Scratch>,
@@ -84,6 +86,7 @@ impl<W: Write> Writer<W> {
             options,
             buf: Vec::with_capacity(1 << 16),
             wrote_header: false,
+            keep: false,
             events_written: 0,
             lines_written: 0,
             scratch: Box::new(Scratch {
@@ -117,6 +120,20 @@ impl<W: Write> Writer<W> {
 
     /// Treat the header as written: later events are formatted alone (for
     /// writers that format events into memory for another writer's file).
+    /// Keep formatted events in this writer's buffer instead of writing them
+    /// to the output; [`Self::kept`] gives them. The parallel pipeline's
+    /// workers format batches this way: no copy of each event into a
+    /// batch buffer. (The header must have been skipped.)
+    pub fn keep_events(&mut self) {
+        debug_assert!(self.wrote_header);
+        self.keep = true;
+    }
+
+    /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
+    pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
+        self.keep.then_some(&mut self.buf)
+    }
+
     pub fn skip_header(&mut self) {
         self.wrote_header = true;
     }
@@ -315,7 +332,9 @@ impl<W: Write> Writer<W> {
 
         let style = self.options.float_style;
         let out = &mut self.buf;
-        out.clear();
+        if !self.keep {
+            out.clear();
+        }
         let header_lines = if self.wrote_header {
             0
         } else {
@@ -514,7 +533,9 @@ impl<W: Write> Writer<W> {
             }
         }
 
-        self.inner.write_all(&self.buf).map_err(out_err("output"))?;
+        if !self.keep {
+            self.inner.write_all(&self.buf).map_err(out_err("output"))?;
+        }
         self.wrote_header = true;
         self.lines_written += header_lines + lines.count;
         self.events_written += 1;

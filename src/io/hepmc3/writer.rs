@@ -43,6 +43,8 @@ pub struct Writer<W: Write> {
     buf: Vec<u8>,
     order: Order,
     header_written: bool,
+    /// Events stay in `buf` (see [`Writer::keep_events`]).
+    keep: bool,
     events: u64,
 }
 
@@ -248,6 +250,7 @@ impl<W: Write> Writer<W> {
             buf: Vec::with_capacity(1 << 16),
             order: Order::default(),
             header_written: false,
+            keep: false,
             events: 0,
         }
     }
@@ -275,13 +278,29 @@ impl<W: Write> Writer<W> {
     }
 
     /// Treat the header as written: later events are formatted alone.
+    /// Keep formatted events in this writer's buffer instead of writing them
+    /// to the output; [`Self::kept`] gives them. The parallel pipeline's
+    /// workers format batches this way: no copy of each event into a
+    /// batch buffer. (The header must have been skipped.)
+    pub fn keep_events(&mut self) {
+        debug_assert!(self.header_written);
+        self.keep = true;
+    }
+
+    /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
+    pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
+        self.keep.then_some(&mut self.buf)
+    }
+
     pub fn skip_header(&mut self) {
         self.header_written = true;
     }
 
     /// Write one event; the header and the run information of `run` come first, once.
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
-        self.buf.clear();
+        if !self.keep {
+            self.buf.clear();
+        }
         if !self.header_written {
             self.header(run)?;
         }
@@ -301,7 +320,9 @@ impl<W: Write> Writer<W> {
                 context: context(),
                 message,
             })?;
-        self.inner.write_all(&self.buf).map_err(out_err(OUTPUT))?;
+        if !self.keep {
+            self.inner.write_all(&self.buf).map_err(out_err(OUTPUT))?;
+        }
         self.header_written = true;
         Ok(())
     }

@@ -60,6 +60,8 @@ pub struct Writer<W: Write> {
     options: WriteOptions,
     buf: Vec<u8>,
     header_written: bool,
+    /// Events stay in `buf` (see [`Writer::keep_events`]).
+    keep: bool,
     /// LHE index (1-based) of each arena particle; 0 when not written.
     index: Vec<u32>,
     /// Arena ids of the written particles, in output order.
@@ -81,6 +83,7 @@ impl<W: Write> Writer<W> {
             options,
             buf: Vec::with_capacity(64 << 10),
             header_written: false,
+            keep: false,
             index: Vec::new(),
             order: Vec::new(),
             vertex_state: Vec::new(),
@@ -109,13 +112,29 @@ impl<W: Write> Writer<W> {
     }
 
     /// Treat the header as written: later events are formatted alone.
+    /// Keep formatted events in this writer's buffer instead of writing them
+    /// to the output; [`Self::kept`] gives them. The parallel pipeline's
+    /// workers format batches this way: no copy of each event into a
+    /// batch buffer. (The header must have been skipped.)
+    pub fn keep_events(&mut self) {
+        debug_assert!(self.header_written);
+        self.keep = true;
+    }
+
+    /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
+    pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
+        self.keep.then_some(&mut self.buf)
+    }
+
     pub fn skip_header(&mut self) {
         self.header_written = true;
     }
 
     /// Write one event (the header and init block first, once).
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
-        self.buf.clear();
+        if !self.keep {
+            self.buf.clear();
+        }
         if !self.header_written {
             self.header(run, Some(event));
             self.header_written = true;
@@ -123,6 +142,9 @@ impl<W: Write> Writer<W> {
         match event.lhe.as_deref() {
             Some(extra) => self.lhe_event(event, extra, run),
             None => self.other_event(event, run),
+        }
+        if self.keep {
+            return Ok(());
         }
         self.flush_buf()
     }
