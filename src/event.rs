@@ -157,7 +157,7 @@ pub struct PdfInfo {
 }
 
 /// Cross section of the run as known at this event (HepMC2 `C`, HepMC3 `GenCrossSection`).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct CrossSection {
     /// Cross section(s) in pb, one per weight when the source gave several.
     pub value: Vec<f64>,
@@ -167,6 +167,27 @@ pub struct CrossSection {
     pub accepted_events: i64,
     /// Attempted events (HepMC3; -1 when unknown).
     pub attempted_events: i64,
+}
+
+impl Clone for CrossSection {
+    fn clone(&self) -> Self {
+        CrossSection {
+            value: self.value.clone(),
+            error: self.error.clone(),
+            accepted_events: self.accepted_events,
+            attempted_events: self.attempted_events,
+        }
+    }
+
+    /// Field by field, into the vectors already there: readers give every
+    /// event the run's cross section, and the derived `clone_from` allocated
+    /// two vectors per event (2% of LHE reading).
+    fn clone_from(&mut self, source: &Self) {
+        self.value.clone_from(&source.value);
+        self.error.clone_from(&source.error);
+        self.accepted_events = source.accepted_events;
+        self.attempted_events = source.attempted_events;
+    }
 }
 
 /// What an attribute is attached to (HepMC3 `A` line targets).
@@ -240,7 +261,7 @@ pub struct LheWeightLayout {
 }
 
 /// One event.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct Event {
     /// Event number.
     pub number: i64,
@@ -282,6 +303,82 @@ pub struct Event {
     pub attributes: Vec<Attribute>,
     /// LHE-only content, present when the event came from LHE.
     pub lhe: Option<Box<LheEventExtra>>,
+}
+
+impl Clone for Event {
+    fn clone(&self) -> Self {
+        Event {
+            number: self.number,
+            particles: self.particles.clone(),
+            vertices: self.vertices.clone(),
+            weights: self.weights.clone(),
+            momentum_unit: self.momentum_unit,
+            length_unit: self.length_unit,
+            scale: self.scale,
+            alpha_qcd: self.alpha_qcd,
+            alpha_qed: self.alpha_qed,
+            process_id: self.process_id,
+            mpi: self.mpi,
+            signal_vertex: self.signal_vertex,
+            beams: self.beams,
+            random_states: self.random_states.clone(),
+            pdf: self.pdf.clone(),
+            cross_section: self.cross_section.clone(),
+            heavy_ion: self.heavy_ion.clone(),
+            position: self.position,
+            attributes: self.attributes.clone(),
+            lhe: self.lhe.clone(),
+        }
+    }
+
+    /// Field by field, into the arenas already there. The merger copies each
+    /// production event into the output event before adding ~1000 pions: the
+    /// derived `clone_from` (a fresh clone) threw the output's arenas away and
+    /// grew them again, reallocating and copying ~400 kB every event.
+    fn clone_from(&mut self, source: &Self) {
+        let Event {
+            number,
+            particles,
+            vertices,
+            weights,
+            momentum_unit,
+            length_unit,
+            scale,
+            alpha_qcd,
+            alpha_qed,
+            process_id,
+            mpi,
+            signal_vertex,
+            beams,
+            random_states,
+            pdf,
+            cross_section,
+            heavy_ion,
+            position,
+            attributes,
+            lhe,
+        } = source;
+        self.number = *number;
+        self.particles.clone_from(particles);
+        self.vertices.clone_from(vertices);
+        self.weights.clone_from(weights);
+        self.momentum_unit = *momentum_unit;
+        self.length_unit = *length_unit;
+        self.scale = *scale;
+        self.alpha_qcd = *alpha_qcd;
+        self.alpha_qed = *alpha_qed;
+        self.process_id = *process_id;
+        self.mpi = *mpi;
+        self.signal_vertex = *signal_vertex;
+        self.beams = *beams;
+        self.random_states.clone_from(random_states);
+        self.pdf.clone_from(pdf);
+        self.cross_section.clone_from(cross_section);
+        self.heavy_ion.clone_from(heavy_ion);
+        self.position = *position;
+        self.attributes.clone_from(attributes);
+        self.lhe.clone_from(lhe);
+    }
 }
 
 impl Event {
@@ -512,5 +609,55 @@ impl RunInfo {
         let xs = self.processes.iter().map(|p| p.cross_section).sum();
         let err2: f64 = self.processes.iter().map(|p| p.error * p.error).sum();
         Some((xs, err2.sqrt()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn event(n: usize, number: i64) -> Event {
+        let mut e = Event::new();
+        e.number = number;
+        let v = e.add_vertex(Vertex::default());
+        for i in 0..n {
+            let p = e.add_particle(Particle::new(
+                211,
+                1,
+                FourVector::new(i as f64, 0.0, 1.0, 2.0),
+                0.14,
+            ));
+            e.add_outgoing(v, p);
+        }
+        e.weights = vec![1.0, 0.5];
+        e.cross_section = Some(CrossSection {
+            value: vec![number as f64],
+            error: vec![0.1],
+            accepted_events: 3,
+            attempted_events: 4,
+        });
+        e.scale = Some(91.0);
+        e
+    }
+
+    /// `clone_from` gives what `clone` gives, into the arenas already there.
+    #[test]
+    fn clone_from_is_clone_keeping_the_arenas() {
+        // (lifetime and spin are NaN: compared as printed)
+        let same = |a: &Event, b: &Event| format!("{a:?}") == format!("{b:?}");
+        let big = event(3000, 1);
+        let small = event(3, 2);
+        let mut out = big.clone();
+        assert!(same(&out, &big));
+        let (cap, ptr) = (out.particles.capacity(), out.particles.as_ptr());
+        out.clone_from(&small);
+        assert!(same(&out, &small), "{out:?}");
+        assert_eq!(out.particles.capacity(), cap);
+        assert_eq!(out.particles.as_ptr(), ptr);
+        let mut xs = big.cross_section.clone().unwrap();
+        xs.clone_from(small.cross_section.as_ref().unwrap());
+        assert_eq!(Some(xs), small.cross_section);
+        out.clone_from(&Event::new());
+        assert!(same(&out, &Event::new()));
     }
 }
