@@ -411,7 +411,7 @@ impl Event {
         self.lhe = None;
     }
 
-    /// Add a particle (its links are set by [`Event::add_vertex`] / [`Event::attach`]).
+    /// Add a particle (its links are set by [`Event::add_incoming`] / [`Event::add_outgoing`]).
     pub fn add_particle(&mut self, p: Particle) -> ParticleId {
         let id = ParticleId(self.particles.len() as u32);
         self.particles.push(p);

@@ -118,8 +118,6 @@ impl<W: Write> Writer<W> {
         Ok(())
     }
 
-    /// Treat the header as written: later events are formatted alone (for
-    /// writers that format events into memory for another writer's file).
     /// Keep formatted events in this writer's buffer instead of writing them
     /// to the output; [`Self::kept`] gives them. The parallel pipeline's
     /// workers format batches this way: no copy of each event into a
@@ -134,6 +132,8 @@ impl<W: Write> Writer<W> {
         self.keep.then_some(&mut self.buf)
     }
 
+    /// Treat the header as written: later events are formatted alone (for
+    /// writers that format events into memory for another writer's file).
     pub fn skip_header(&mut self) {
         self.wrote_header = true;
     }

@@ -277,7 +277,6 @@ impl<W: Write> Writer<W> {
         Ok(())
     }
 
-    /// Treat the header as written: later events are formatted alone.
     /// Keep formatted events in this writer's buffer instead of writing them
     /// to the output; [`Self::kept`] gives them. The parallel pipeline's
     /// workers format batches this way: no copy of each event into a
@@ -292,6 +291,7 @@ impl<W: Write> Writer<W> {
         self.keep.then_some(&mut self.buf)
     }
 
+    /// Treat the header as written: later events are formatted alone.
     pub fn skip_header(&mut self) {
         self.header_written = true;
     }
