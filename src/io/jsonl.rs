@@ -11,6 +11,8 @@ use std::io::Write;
 pub struct Writer<W: Write> {
     inner: W,
     wrote_run: bool,
+    /// Events stay in `buf` (see [`Writer::keep_events`]).
+    keep: bool,
     buf: Vec<u8>,
 }
 
@@ -30,6 +32,7 @@ impl<W: Write> Writer<W> {
         Writer {
             inner,
             wrote_run: false,
+            keep: false,
             buf: Vec::new(),
         }
     }
@@ -58,6 +61,19 @@ impl<W: Write> Writer<W> {
         self.write_run(run)
     }
 
+    /// Keep formatted events in this writer's buffer instead of writing them
+    /// to the output; [`Self::kept`] gives them (as the other writers do for
+    /// the parallel pipeline). The run line must have been skipped.
+    pub fn keep_events(&mut self) {
+        debug_assert!(self.wrote_run);
+        self.keep = true;
+    }
+
+    /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
+    pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
+        self.keep.then_some(&mut self.buf)
+    }
+
     /// Treat the run line as written.
     pub fn skip_header(&mut self) {
         self.wrote_run = true;
@@ -66,10 +82,15 @@ impl<W: Write> Writer<W> {
     /// Write one event (the run line first, once).
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
         self.write_run(run)?;
-        self.buf.clear();
+        if !self.keep {
+            self.buf.clear();
+        }
         serde_json::to_writer(&mut self.buf, &EventLine { event })
             .map_err(|e| Error::Usage(e.to_string()))?;
         self.buf.push(b'\n');
+        if self.keep {
+            return Ok(());
+        }
         self.inner
             .write_all(&self.buf)
             .map_err(|e| Error::io("output", e))

@@ -344,48 +344,43 @@ impl AnyWriter {
         result.map_err(|e| self.named(e))
     }
 
-    /// Keep formatted events in memory for [`AnyWriter::take_kept`] instead of
-    /// writing them to the output (after [`AnyWriter::skip_header`]): the LHE,
-    /// HepMC2 and HepMC3 writers keep them in their own buffer, without a copy;
-    /// JSON Lines writes them to its output, which must be [`Output::memory`].
+    /// Keep formatted events in the writer's own buffer for
+    /// [`AnyWriter::take_kept`] instead of writing them to the output (after
+    /// [`AnyWriter::skip_header`]): no copy of each event into a batch buffer.
     pub fn keep_events(&mut self) {
         match self {
             AnyWriter::Lhe(w) => w.keep_events(),
             AnyWriter::HepMC2(w) => w.keep_events(),
             AnyWriter::HepMC3(w) => w.keep_events(),
-            AnyWriter::Jsonl(_) => {}
+            AnyWriter::Jsonl(w) => w.keep_events(),
         }
     }
 
-    /// The writer's own buffer of kept events, when it keeps them there.
+    /// The writer's own buffer of kept events, when it keeps them.
     fn kept_events(&mut self) -> Option<&mut Vec<u8>> {
         match self {
             AnyWriter::Lhe(w) => w.kept(),
             AnyWriter::HepMC2(w) => w.kept(),
             AnyWriter::HepMC3(w) => w.kept(),
-            AnyWriter::Jsonl(_) => None,
+            AnyWriter::Jsonl(w) => w.kept(),
         }
     }
 
-    /// Bytes of the events kept (see [`AnyWriter::keep_events`]).
+    /// Bytes of the events kept (0 unless [`AnyWriter::keep_events`]).
     pub fn kept_len(&mut self) -> usize {
-        match self.kept_events() {
-            Some(k) => k.len(),
-            None => self.output_mut().map(|o| o.memory_len()).unwrap_or(0),
-        }
+        self.kept_events().map_or(0, |k| k.len())
     }
 
-    /// The events kept, replaced by `buf` (emptied first).
+    /// The events kept, replaced by `buf` (emptied first; its capacity is
+    /// kept, so a recycled buffer spares the allocation and page faults of a
+    /// fresh one). Empty unless [`AnyWriter::keep_events`].
     pub fn take_kept(&mut self, mut buf: Vec<u8>) -> Vec<u8> {
         match self.kept_events() {
             Some(k) => {
                 buf.clear();
                 std::mem::replace(k, buf)
             }
-            None => self
-                .output_mut()
-                .map(|o| o.swap_memory(buf))
-                .unwrap_or_default(),
+            None => Vec::new(),
         }
     }
 

@@ -148,25 +148,6 @@ impl Output {
         }
     }
 
-    /// Take the bytes written so far to a [`Output::memory`] output and go on
-    /// writing into `buf` (cleared; its capacity is kept, so recycled buffers
-    /// spare the allocation and page faults of a fresh one).
-    pub fn swap_memory(&mut self, mut buf: Vec<u8>) -> Vec<u8> {
-        buf.clear();
-        match self.sink.as_mut() {
-            Some(Sink::Memory(v)) => std::mem::replace(v, buf),
-            _ => Vec::new(),
-        }
-    }
-
-    /// Bytes held by a [`Output::memory`] output.
-    pub fn memory_len(&self) -> usize {
-        match self.sink.as_ref() {
-            Some(Sink::Memory(v)) => v.len(),
-            _ => 0,
-        }
-    }
-
     /// The bytes written to a [`Output::memory`] output.
     pub fn into_memory(mut self) -> Vec<u8> {
         match self.sink.take() {

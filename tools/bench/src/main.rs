@@ -134,22 +134,9 @@ fn rusage_seconds(who: libc::c_int) -> f64 {
 
 /// Best of `repeats` runs of `f` (in this process; the benchmark is single-threaded).
 fn best_of<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(Timing, T)> {
-    let mut best: Option<Timing> = None;
-    let mut last = None;
-    for _ in 0..repeats {
-        let (w0, c0) = (Instant::now(), rusage_seconds(libc::RUSAGE_SELF));
-        let r = f()?;
-        let t = Timing {
-            wall: w0.elapsed().as_secs_f64(),
-            cpu: rusage_seconds(libc::RUSAGE_SELF) - c0,
-        };
-        best = Some(best.map_or(t, |b| b.min(t)));
-        last = Some(r);
-    }
-    match (best, last) {
-        (Some(t), Some(r)) => Ok((t, r)),
-        _ => bail!("no run"),
-    }
+    best_of_rounds(repeats, &mut [&mut f])?
+        .pop()
+        .context("no run")
 }
 
 /// Several tools timed in turns: round r runs each once, in order, so that a
@@ -160,7 +147,7 @@ fn best_of_rounds<T>(
     tools: &mut [&mut dyn FnMut() -> Result<T>],
 ) -> Result<Vec<(Timing, T)>> {
     let mut best: Vec<Option<(Timing, T)>> = tools.iter().map(|_| None).collect();
-    for _ in 0..repeats.max(1) {
+    for _ in 0..repeats {
         for (f, b) in tools.iter_mut().zip(best.iter_mut()) {
             let (w0, c0) = (Instant::now(), rusage_seconds(libc::RUSAGE_SELF));
             let r = f()?;
