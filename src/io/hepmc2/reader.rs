@@ -11,7 +11,6 @@ use crate::event::{Event, LengthUnit, MomentumUnit, Particle, PdfInfo, Process, 
 use crate::event::{ParticleId, VertexId};
 use crate::io::text::{is_space, show, LineReader};
 use crate::kinematics::FourVector;
-use smallvec::SmallVec;
 use std::io::BufRead;
 
 const START: &[u8] = b"HepMC::IO_GenEvent-START_EVENT_LISTING";
@@ -316,9 +315,18 @@ impl<R: BufRead> Reader<R> {
                         return Err(self.lines.error(msg));
                     }
                     let mut c = Cursor::after_type(line);
-                    let (mut particle, end_bc) =
-                        parse_p_line(&mut c).map_err(|f| fail(&self.lines, "P", line, f))?;
                     let index = event.particles.len() as u32;
+                    // parsed in place: a Particle returned by value went through the
+                    // stack twice (store-forwarding stalls on the copy into the arena)
+                    event.particles.push(Particle::default());
+                    let particle = event.particles.last_mut().expect("just pushed");
+                    let end_bc = match parse_p_line(&mut c, particle) {
+                        Ok(bc) => bc,
+                        Err(f) => {
+                            event.particles.pop();
+                            return Err(fail(&self.lines, "P", line, f));
+                        }
+                    };
                     if particle.barcode <= 0 {
                         return Err(self.lines.error(format!(
                             "particle barcode {} is not positive (HepMC2 particle barcodes are > 0)",
@@ -364,7 +372,6 @@ impl<R: BufRead> Reader<R> {
                             v.outgoing.push(ParticleId(index));
                         }
                     }
-                    event.particles.push(particle);
                     remaining -= 1;
                 }
                 b'V' => {
@@ -1016,38 +1023,27 @@ fn parse_v_line(c: &mut Cursor<'_>) -> Result<(Vertex, usize, usize), Fail> {
 }
 
 #[inline]
-fn parse_p_line(c: &mut Cursor<'_>) -> Result<(Particle, i32), Fail> {
-    let barcode = c.i32("the particle barcode")?;
-    let pdg_id = c.i32("the PDG id")?;
+fn parse_p_line(c: &mut Cursor<'_>, p: &mut Particle) -> Result<i32, Fail> {
+    p.barcode = c.i32("the particle barcode")?;
+    p.pdg_id = c.i32("the PDG id")?;
     let px = c.f64("px")?;
     let py = c.f64("py")?;
     let pz = c.f64("pz")?;
     let e = c.f64("E")?;
-    let mass = c.f64("the generated mass")?;
-    let status = c.i32("the status")?;
-    let theta = c.f64("the polarisation theta")?;
-    let phi = c.f64("the polarisation phi")?;
+    p.momentum = FourVector::new(px, py, pz, e);
+    p.mass = c.f64("the generated mass")?;
+    p.status = c.i32("the status")?;
+    p.theta = c.f64("the polarisation theta")?;
+    p.phi = c.f64("the polarisation phi")?;
     let end_bc = c.i32("the end vertex barcode")?;
     let n_flow = c.count("the number of flows")?;
-    let mut flows = SmallVec::new();
     for _ in 0..n_flow {
         let index = c.i32("a flow index (as many flows as announced)")?;
         let value = c.i32("a flow value")?;
-        flows.push((index, value));
+        p.flows.push((index, value));
     }
     c.end()?;
-    let particle = Particle {
-        pdg_id,
-        status,
-        momentum: FourVector::new(px, py, pz, e),
-        mass,
-        flows,
-        theta,
-        phi,
-        barcode,
-        ..Default::default()
-    };
-    Ok((particle, end_bc))
+    Ok(end_bc)
 }
 
 #[cfg(test)]
