@@ -387,15 +387,23 @@ impl<R: BufRead> Reader<R> {
                         )));
                     }
                     let mut c = Cursor::after_type(line);
-                    let (vertex, n_orphan, n_out) =
-                        parse_v_line(&mut c).map_err(|f| fail(&self.lines, "V", line, f))?;
+                    let index = event.vertices.len() as u32;
+                    // in place, as P lines
+                    event.vertices.push(Vertex::default());
+                    let vertex = event.vertices.last_mut().expect("just pushed");
+                    let (n_orphan, n_out) = match parse_v_line(&mut c, vertex) {
+                        Ok(n) => n,
+                        Err(f) => {
+                            event.vertices.pop();
+                            return Err(fail(&self.lines, "V", line, f));
+                        }
+                    };
                     if vertex.barcode >= 0 {
                         return Err(self.lines.error(format!(
                             "vertex barcode {} is not negative (HepMC2 vertex barcodes are < 0)",
                             vertex.barcode
                         )));
                     }
-                    let index = event.vertices.len() as u32;
                     if !self.scratch.vertex_barcodes.insert(vertex.barcode, index) {
                         return Err(self.lines.error(format!(
                             "vertex barcode {} appears twice in the event",
@@ -403,7 +411,6 @@ impl<R: BufRead> Reader<R> {
                         )));
                     }
                     current_bc = vertex.barcode;
-                    event.vertices.push(vertex);
                     vertices_read += 1;
                     orphans_left = n_orphan;
                     remaining = n_orphan.saturating_add(n_out);
@@ -997,29 +1004,23 @@ fn parse_f_line(c: &mut Cursor<'_>) -> Result<PdfInfo, Fail> {
     })
 }
 
-fn parse_v_line(c: &mut Cursor<'_>) -> Result<(Vertex, usize, usize), Fail> {
-    let barcode = c.i32("the vertex barcode")?;
-    let status = c.i32("the vertex id")?;
+fn parse_v_line(c: &mut Cursor<'_>, v: &mut Vertex) -> Result<(usize, usize), Fail> {
+    v.barcode = c.i32("the vertex barcode")?;
+    v.status = c.i32("the vertex id")?;
     let x = c.f64("x")?;
     let y = c.f64("y")?;
     let z = c.f64("z")?;
     let t = c.f64("t")?;
+    v.position = FourVector::new(x, y, z, t);
     let n_orphan = c.count("the number of orphan incoming particles")?;
     let n_out = c.count("the number of outgoing particles")?;
     let n_w = c.count("the number of vertex weights")?;
-    let mut weights = Vec::new();
     for _ in 0..n_w {
-        weights.push(c.f64("a vertex weight (as many as announced)")?);
+        v.weights
+            .push(c.f64("a vertex weight (as many as announced)")?);
     }
     c.end()?;
-    let vertex = Vertex {
-        status,
-        position: FourVector::new(x, y, z, t),
-        weights,
-        barcode,
-        ..Default::default()
-    };
-    Ok((vertex, n_orphan, n_out))
+    Ok((n_orphan, n_out))
 }
 
 #[inline]
