@@ -454,6 +454,91 @@ fn lhef_crate_read(path: &Path) -> Result<Counts> {
     Ok(c)
 }
 
+// ---------------------------------------------------------------- parsing floor
+
+/// Every number of the first bytes of a file, as (offset, length, is a float)
+/// into `text`: the work of converting them, without finding them, for the
+/// reading floor (the analogue of the formatting floor of the writers).
+struct Numbers {
+    text: Vec<u8>,
+    tokens: Vec<(u32, u8, bool)>,
+}
+
+/// How much of the input the parsing floor samples (it repeats the sample to
+/// the input's size: the inputs are a few distinct events repeated).
+const NUMBERS_SAMPLE: u64 = 32 << 20;
+
+fn numbers_of(path: &Path) -> Result<Numbers> {
+    let mut text = Vec::new();
+    File::open(path)?
+        .take(NUMBERS_SAMPLE)
+        .read_to_end(&mut text)?;
+    if let Some(end) = text.iter().rposition(|&b| b == b'\n') {
+        text.truncate(end + 1);
+    }
+    let mut tokens = Vec::new();
+    let mut i = 0;
+    while i < text.len() {
+        while i < text.len() && text[i] <= b' ' {
+            i += 1;
+        }
+        let start = i;
+        while i < text.len() && text[i] > b' ' {
+            i += 1;
+        }
+        let tok = &text[start..i];
+        if tok.is_empty() || tok.len() > 255 {
+            continue;
+        }
+        let digits = tok.strip_prefix(b"-").unwrap_or(tok);
+        let is_int = !digits.is_empty() && digits.iter().all(u8::is_ascii_digit);
+        if is_int || fast_float2::parse::<f64, _>(tok).is_ok() {
+            tokens.push((start as u32, tok.len() as u8, !is_int));
+        }
+    }
+    Ok(Numbers { text, tokens })
+}
+
+/// Convert the numbers of `bytes` bytes of input: the sample's numbers as many
+/// times as the sample fits, then those of the part of it that is left; floats
+/// with fast-float2, integers with a byte loop. Returns the bytes covered
+/// (in `events`) and the numbers converted (in `particles`).
+fn parse_numbers(n: &Numbers, bytes: u64) -> Counts {
+    let sample = n.text.len().max(1) as u64;
+    let mut ints: u64 = 0;
+    let mut floats = 0.0f64;
+    let mut count = 0u64;
+    let mut convert = |tokens: &[(u32, u8, bool)]| {
+        for &(o, len, is_float) in tokens {
+            let tok = &n.text[o as usize..o as usize + len as usize];
+            if is_float {
+                floats += fast_float2::parse::<f64, _>(tok).unwrap_or(0.0);
+            } else {
+                let (neg, d) = match tok.split_first() {
+                    Some((b'-', d)) => (true, d),
+                    _ => (false, tok),
+                };
+                let v = d.iter().fold(0u64, |v, &b| {
+                    v.wrapping_mul(10).wrapping_add(u64::from(b - b'0'))
+                });
+                ints = ints.wrapping_add(if neg { v.wrapping_neg() } else { v });
+            }
+        }
+        count += tokens.len() as u64;
+    };
+    for _ in 0..bytes / sample {
+        convert(&n.tokens);
+    }
+    let rest = bytes % sample;
+    let k = n.tokens.partition_point(|t| u64::from(t.0) < rest);
+    convert(&n.tokens[..k]);
+    std::hint::black_box((ints, floats));
+    Counts {
+        events: bytes,
+        particles: count,
+    }
+}
+
 // ---------------------------------------------------------------- python
 
 const PY_SCRIPT: &str = r#"
@@ -971,6 +1056,7 @@ const OURS: &str = "**quirk-merge**";
 const CAT: &str = "`cat > /dev/null` (limit)";
 const FLOOR: &str = "zmij + itoa, numbers only (floor)";
 const FLOOR_RYU: &str = "ryu + itoa, numbers only";
+const PARSE_FLOOR: &str = "fast-float2 + byte loop, numbers only (floor)";
 
 fn machine_facts() -> String {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -1073,13 +1159,25 @@ fn run() -> Result<()> {
             Format::HepMC2 => hepmc2_crate_read(path),
             _ => lhef_crate_read(path),
         };
+        // the parsing floor: the file's numbers converted, from a list made beforehand
+        let numbers = numbers_of(path)?;
+        let mut floor_f = || Ok(parse_numbers(&numbers, input.bytes));
         let has_crate = matches!(format, Format::HepMC2 | Format::Lhe);
         let mut timed = if has_crate {
-            best_of_rounds(repeats, &mut [&mut ours_f, &mut crate_f])?
+            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f, &mut crate_f])?
         } else {
-            best_of_rounds(repeats, &mut [&mut ours_f])?
+            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f])?
         };
         let crate_timed = if has_crate { timed.pop() } else { None };
+        let (t, floor) = timed.pop().context("no run")?;
+        rep.add(&task, PARSE_FLOOR, 0, floor.events, t);
+        rep.check(
+            format!(
+                "{task}: the parsing floor converts numbers ({} in {} bytes)",
+                floor.particles, floor.events
+            ),
+            floor.particles > 0 && floor.events == input.bytes,
+        );
         let (t, ours) = timed.pop().context("no run")?;
         rep.add(&task, OURS, ours.events, input.bytes, t);
         rep.check(
@@ -1393,6 +1491,17 @@ fn print_table(rep: &Report, o: &Opts) {
                 if rate >= 600.0 { "PASS" } else { "MISS" },
                 ours.t.cpu / cat.t.cpu,
                 ours.t.wall / cat.t.wall
+            );
+        }
+        if let (Some(ours), Some(cat), Some(fl)) = (
+            rep.get(&task, OURS),
+            rep.get(&task, CAT),
+            rep.get(&task, PARSE_FLOOR),
+        ) {
+            println!(
+                "- {task}: {:.2}x the time of `cat` plus converting its numbers with fast-float2 (the reading floor, CPU), {:.2}x (wall)",
+                ours.t.cpu / (cat.t.cpu + fl.t.cpu),
+                ours.t.wall / (cat.t.wall + fl.t.wall)
             );
         }
         let task = format!("write {fmt}");
