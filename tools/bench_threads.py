@@ -120,6 +120,9 @@ def main():
     print("\nTargets (issue 5): --threads 2 at least 1.8x faster than --threads 1:")
     for name, best, med, limit in verdicts:
         ok = "PASS" if med >= TARGET else "MISS"
+        if med < TARGET and limit < TARGET and med >= 0.95 * limit:
+            # two independent processes do no better: the cores, not the pipeline
+            ok += f" (bound by the machine: two independent 1-thread runs reach {limit:.2f}x here)"
         print(f"- {name}: {med:.2f}x by the medians, {best:.2f}x by the best runs (machine limit {limit:.2f}x): {ok}")
 
 
