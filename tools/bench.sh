@@ -4,7 +4,7 @@
 # the time just to format the same numbers (zmij/ryu + itoa). Prints a markdown
 # table (MB/s, events/s, ratios) and the issue-5 targets with PASS/MISS.
 #
-#   tools/bench.sh                     inputs of >= 200 MB each, best of 3
+#   tools/bench.sh                     inputs of >= 200 MB each, best of 5 (tools timed in turns)
 #   tools/bench.sh --size-mb 50        smaller inputs
 #   tools/bench.sh --quick             CI: 2 MB inputs, every tool once, checks only (no timings),
 #                                      then --threads 2 against --threads 1, byte for byte

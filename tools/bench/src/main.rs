@@ -52,7 +52,7 @@ fn parse_opts() -> Result<Opts> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut o = Opts {
         size_mb: 200.0,
-        repeats: 3,
+        repeats: 5,
         workdir: root.join("target/bench"),
         hepmc_source: root.join("fixtures/scalar_m2000_gg.hepmc2.gz"),
         lhe_source: root.join("fixtures/quirk_pairs_m1000.lhe"),
