@@ -587,7 +587,8 @@ pub struct LheRunExtra {
     pub header: String,
     /// The `<init>` tag's attributes, raw.
     pub init_attributes: String,
-    /// Lines inside `<init>` after the process lines (`<generator>`, comments, tags), verbatim.
+    /// Lines inside `<init>` after the process lines (`<generator>`, comments, tags), verbatim;
+    /// text before `</init>` on the line that closes the block is kept with its `</init>`.
     pub init_trailer: Vec<String>,
     /// Weight groups from `<initrwgt>`: (group name, weight ids).
     pub weight_groups: Vec<(String, Vec<String>)>,

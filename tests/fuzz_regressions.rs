@@ -60,6 +60,41 @@ fn lhe_header_line_ending_in_several_crs() {
     harness::lhe(&data);
 }
 
+/// Text before `</init>` on the line that closes the init block (`  <event</init>`, found by
+/// the fuzzer in CI; `x</init></init>`): it was kept as a line of the block and written on a
+/// line of its own, then `</init>` on the next, so the second read met an `<event` tag inside
+/// the block (an error) or a stray `</init>` after it. Now the closing line keeps its `</init>`
+/// and the writer closes the block on that same line: the bytes come back as they were.
+#[test]
+fn lhe_text_before_init_close_on_its_line() {
+    for (name, line) in [
+        ("event_tag_start_before_init_close.lhe", "  <event</init>"),
+        ("init_closed_twice_on_a_line.lhe", "x</init></init>"),
+    ] {
+        let data = fixture("lhe", name);
+        let reader = lhe::Reader::new(&data[..], "t").expect("reads");
+        let run = reader.run_info().clone();
+        let mut events = Vec::new();
+        let mut r = lhe::Reader::new(&data[..], "t").expect("reads");
+        let mut e = Event::new();
+        while r.read_event(&mut e).expect("reads") {
+            events.push(e.clone());
+        }
+        let mut w = lhe::Writer::new(Vec::new(), quirk_merge::io::WriteOptions::default());
+        for e in &events {
+            w.write_event(e, &run).expect("writes");
+        }
+        let out = w.finish(&run).expect("finishes");
+        let text = String::from_utf8(out).expect("UTF-8");
+        assert!(
+            text.lines().any(|l| l == line)
+                && text.matches("</init>").count() == line.matches("</init>").count(),
+            "{name}: the closing line is not kept:\n{text}"
+        );
+        harness::lhe(&data);
+    }
+}
+
 /// HepMC3 attributes repeated on one vertex (`A -5 weights`, twice) or particle: the reader
 /// understood the first copy and kept the second verbatim, the writer put verbatim attributes
 /// before the understood ones, so the two values swapped on every read and write. Now the last
@@ -172,4 +207,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 5;
+const FIXTURES: usize = 7;

@@ -11,7 +11,9 @@
 //!   (lines joined by `\n`; XML entities are never expanded; CDATA, `&` and `<` are plain text).
 //!   `<init>` is recognised only outside `<header>`, comments and CDATA.
 //! - Inside `<init>`: the beam line gives `RunInfo.beams` and `weighting_strategy` (IDWTUP), the
-//!   NPRUP process lines `RunInfo.processes`; every other line is kept verbatim in `init_trailer`.
+//!   NPRUP process lines `RunInfo.processes`; every other line is kept verbatim in `init_trailer`
+//!   (text before `</init>` on the closing line with its `</init>`, which the writer then does
+//!   not repeat).
 //! - Lenient parses of that text: `<initrwgt>` (in the header or in `<init>`; single or double
 //!   quotes) gives `weight_groups` (group `name`, else `type`), `weight_descriptions` and the weight
 //!   names; `<generator name= version=>text</generator>` gives `RunInfo.tools`; MadGraph cards give
@@ -1164,8 +1166,17 @@ fn read_init<R: BufRead>(
             }
             _ => {
                 if !ct.is_empty() || !closes {
+                    // Text before `</init>` on the closing line keeps the tag, so that
+                    // the writer closes the block on that same line: on a line of its
+                    // own, `  <event</init>` would turn into an event tag inside the
+                    // block and `x</init></init>` into a close and a stray tag.
+                    let kept = if closes {
+                        line.trim_ascii_end()
+                    } else {
+                        content
+                    };
                     let mut s = String::new();
-                    push_lossy(&mut s, content);
+                    push_lossy(&mut s, kept);
                     extra.init_trailer.push(s);
                 }
                 Ok(())

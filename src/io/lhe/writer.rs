@@ -207,7 +207,14 @@ impl<W: Write> Writer<W> {
                     self.buf.extend_from_slice(line.as_bytes());
                     self.buf.push(b'\n');
                 }
-                self.buf.extend_from_slice(b"</init>\n");
+                // (a last line that closed the block keeps its `</init>`: see the reader)
+                let closed = extra
+                    .init_trailer
+                    .last()
+                    .is_some_and(|l| l.trim_end().ends_with("</init>"));
+                if !closed {
+                    self.buf.extend_from_slice(b"</init>\n");
+                }
             }
             None => {
                 self.buf
