@@ -5,15 +5,14 @@
 
 use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
+use crate::io::EventBuffer;
 use std::io::Write;
 
 /// JSON Lines writer.
 pub struct Writer<W: Write> {
     inner: W,
     wrote_run: bool,
-    /// Events stay in `buf` (see [`Writer::keep_events`]).
-    keep: bool,
-    buf: Vec<u8>,
+    buf: EventBuffer,
 }
 
 #[derive(serde::Serialize)]
@@ -32,8 +31,7 @@ impl<W: Write> Writer<W> {
         Writer {
             inner,
             wrote_run: false,
-            keep: false,
-            buf: Vec::new(),
+            buf: EventBuffer::default(),
         }
     }
 
@@ -41,7 +39,7 @@ impl<W: Write> Writer<W> {
         if !self.wrote_run {
             self.wrote_run = true;
             self.buf.clear();
-            serde_json::to_writer(&mut self.buf, &RunLine { run })
+            serde_json::to_writer(&mut *self.buf, &RunLine { run })
                 .map_err(|e| Error::Usage(e.to_string()))?;
             self.buf.push(b'\n');
             self.inner
@@ -62,16 +60,16 @@ impl<W: Write> Writer<W> {
     }
 
     /// Keep formatted events in this writer's buffer instead of writing them
-    /// to the output; [`Self::kept`] gives them (as the other writers do for
-    /// the parallel pipeline). The run line must have been skipped.
+    /// to the output (see [`crate::io::AnyWriter::keep_events`]); [`Self::kept`] gives
+    /// them. The run line must have been skipped.
     pub fn keep_events(&mut self) {
         debug_assert!(self.wrote_run);
-        self.keep = true;
+        self.buf.keep();
     }
 
     /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
     pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
-        self.keep.then_some(&mut self.buf)
+        self.buf.kept()
     }
 
     /// Treat the run line as written.
@@ -82,17 +80,12 @@ impl<W: Write> Writer<W> {
     /// Write one event (the run line first, once).
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
         self.write_run(run)?;
-        if !self.keep {
-            self.buf.clear();
-        }
-        serde_json::to_writer(&mut self.buf, &EventLine { event })
+        self.buf.start_event();
+        serde_json::to_writer(&mut *self.buf, &EventLine { event })
             .map_err(|e| Error::Usage(e.to_string()))?;
         self.buf.push(b'\n');
-        if self.keep {
-            return Ok(());
-        }
-        self.inner
-            .write_all(&self.buf)
+        self.buf
+            .end_event(&mut self.inner)
             .map_err(|e| Error::io("output", e))
     }
 

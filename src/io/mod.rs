@@ -460,6 +460,65 @@ pub fn create_writer(path: &str, format: Format, options: WriteOptions) -> Resul
     AnyWriter::new(Output::create(path, false)?, format, options)
 }
 
+/// A writer's buffer of formatted bytes. Each event is formatted into it and
+/// then written to the output; once [`EventBuffer::keep`] is called the events
+/// stay in it instead, one after the other, for [`AnyWriter::take_kept`] (the
+/// parallel pipeline's workers: no copy of each event into a batch buffer).
+#[derive(Debug, Default)]
+pub(crate) struct EventBuffer {
+    bytes: Vec<u8>,
+    keep: bool,
+}
+
+impl EventBuffer {
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        EventBuffer {
+            bytes: Vec::with_capacity(n),
+            keep: false,
+        }
+    }
+
+    /// Keep the events from now on.
+    pub(crate) fn keep(&mut self) {
+        self.keep = true;
+    }
+
+    /// The events kept so far, when events are kept.
+    pub(crate) fn kept(&mut self) -> Option<&mut Vec<u8>> {
+        self.keep.then_some(&mut self.bytes)
+    }
+
+    /// Before formatting an event: the last one is forgotten, unless kept.
+    #[inline]
+    pub(crate) fn start_event(&mut self) {
+        if !self.keep {
+            self.bytes.clear();
+        }
+    }
+
+    /// After formatting an event: it goes to `out`, unless kept.
+    #[inline]
+    pub(crate) fn end_event(&mut self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        if self.keep {
+            return Ok(());
+        }
+        out.write_all(&self.bytes)
+    }
+}
+
+impl std::ops::Deref for EventBuffer {
+    type Target = Vec<u8>;
+    fn deref(&self) -> &Vec<u8> {
+        &self.bytes
+    }
+}
+
+impl std::ops::DerefMut for EventBuffer {
+    fn deref_mut(&mut self) -> &mut Vec<u8> {
+        &mut self.bytes
+    }
+}
+
 /// Map an I/O error of an output to the library error, keeping the output's name.
 pub(crate) fn out_err(name: &str) -> impl Fn(std::io::Error) -> Error + '_ {
     move |e| Error::io(name, e)

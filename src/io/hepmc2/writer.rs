@@ -32,7 +32,7 @@ use crate::error::{Error, Result};
 use crate::event::{Event, LengthUnit, MomentumUnit, RunInfo, VertexId};
 use crate::io::float::{push_f64, push_int};
 use crate::io::text::{parse_f64, parse_i64, Fields};
-use crate::io::{out_err, WriteOptions, DELPHES_MAX_LINE};
+use crate::io::{out_err, EventBuffer, WriteOptions, DELPHES_MAX_LINE};
 use std::io::Write;
 
 const HEADER: &[u8] = b"HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n";
@@ -61,10 +61,8 @@ const FOOTER: &[u8] = b"HepMC::IO_GenEvent-END_EVENT_LISTING\n";
 pub struct Writer<W: Write> {
     inner: W,
     options: WriteOptions,
-    buf: Vec<u8>,
+    buf: EventBuffer,
     wrote_header: bool,
-    /// Events stay in `buf` (see [`Writer::keep_events`]).
-    keep: bool,
     events_written: u64,
     lines_written: u64,
     scratch: Box<Scratch>,
@@ -84,9 +82,8 @@ impl<W: Write> Writer<W> {
         Writer {
             inner,
             options,
-            buf: Vec::with_capacity(1 << 16),
+            buf: EventBuffer::with_capacity(1 << 16),
             wrote_header: false,
-            keep: false,
             events_written: 0,
             lines_written: 0,
             scratch: Box::new(Scratch {
@@ -119,17 +116,16 @@ impl<W: Write> Writer<W> {
     }
 
     /// Keep formatted events in this writer's buffer instead of writing them
-    /// to the output; [`Self::kept`] gives them. The parallel pipeline's
-    /// workers format batches this way: no copy of each event into a
-    /// batch buffer. (The header must have been skipped.)
+    /// to the output (see [`crate::io::AnyWriter::keep_events`]); [`Self::kept`] gives
+    /// them. (The header must have been skipped.)
     pub fn keep_events(&mut self) {
         debug_assert!(self.wrote_header);
-        self.keep = true;
+        self.buf.keep();
     }
 
     /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
     pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
-        self.keep.then_some(&mut self.buf)
+        self.buf.kept()
     }
 
     /// Treat the header as written: later events are formatted alone (for
@@ -331,10 +327,8 @@ impl<W: Write> Writer<W> {
         }
 
         let style = self.options.float_style;
-        let out = &mut self.buf;
-        if !self.keep {
-            out.clear();
-        }
+        self.buf.start_event();
+        let out = &mut *self.buf;
         let header_lines = if self.wrote_header {
             0
         } else {
@@ -533,9 +527,9 @@ impl<W: Write> Writer<W> {
             }
         }
 
-        if !self.keep {
-            self.inner.write_all(&self.buf).map_err(out_err("output"))?;
-        }
+        self.buf
+            .end_event(&mut self.inner)
+            .map_err(out_err("output"))?;
         self.wrote_header = true;
         self.lines_written += header_lines + lines.count;
         self.events_written += 1;

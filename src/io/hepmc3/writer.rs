@@ -7,7 +7,7 @@ use crate::event::{
 };
 use crate::io::float::{push_f64, push_int};
 use crate::io::text::show;
-use crate::io::{out_err, WriteOptions, DELPHES_MAX_LINE};
+use crate::io::{out_err, EventBuffer, WriteOptions, DELPHES_MAX_LINE};
 use crate::kinematics::FourVector;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -40,11 +40,9 @@ const UNSET: u32 = u32::MAX;
 pub struct Writer<W: Write> {
     inner: W,
     options: WriteOptions,
-    buf: Vec<u8>,
+    buf: EventBuffer,
     order: Order,
     header_written: bool,
-    /// Events stay in `buf` (see [`Writer::keep_events`]).
-    keep: bool,
     events: u64,
 }
 
@@ -247,10 +245,9 @@ impl<W: Write> Writer<W> {
         Writer {
             inner,
             options,
-            buf: Vec::with_capacity(1 << 16),
+            buf: EventBuffer::with_capacity(1 << 16),
             order: Order::default(),
             header_written: false,
-            keep: false,
             events: 0,
         }
     }
@@ -278,17 +275,16 @@ impl<W: Write> Writer<W> {
     }
 
     /// Keep formatted events in this writer's buffer instead of writing them
-    /// to the output; [`Self::kept`] gives them. The parallel pipeline's
-    /// workers format batches this way: no copy of each event into a
-    /// batch buffer. (The header must have been skipped.)
+    /// to the output (see [`crate::io::AnyWriter::keep_events`]); [`Self::kept`] gives
+    /// them. (The header must have been skipped.)
     pub fn keep_events(&mut self) {
         debug_assert!(self.header_written);
-        self.keep = true;
+        self.buf.keep();
     }
 
     /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
     pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
-        self.keep.then_some(&mut self.buf)
+        self.buf.kept()
     }
 
     /// Treat the header as written: later events are formatted alone.
@@ -298,9 +294,7 @@ impl<W: Write> Writer<W> {
 
     /// Write one event; the header and the run information of `run` come first, once.
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
-        if !self.keep {
-            self.buf.clear();
-        }
+        self.buf.start_event();
         if !self.header_written {
             self.header(run)?;
         }
@@ -320,9 +314,9 @@ impl<W: Write> Writer<W> {
                 context: context(),
                 message,
             })?;
-        if !self.keep {
-            self.inner.write_all(&self.buf).map_err(out_err(OUTPUT))?;
-        }
+        self.buf
+            .end_event(&mut self.inner)
+            .map_err(out_err(OUTPUT))?;
         self.header_written = true;
         Ok(())
     }

@@ -35,7 +35,7 @@ use super::push_escaped;
 use crate::error::Result;
 use crate::event::{Beam, Event, LheEventExtra, MomentumUnit, Particle, Process, RunInfo};
 use crate::io::float::{push_f64, push_int};
-use crate::io::{out_err, WriteOptions};
+use crate::io::{out_err, EventBuffer, WriteOptions};
 use std::io::Write;
 
 /// Streaming LHE writer.
@@ -58,10 +58,8 @@ use std::io::Write;
 pub struct Writer<W: Write> {
     inner: W,
     options: WriteOptions,
-    buf: Vec<u8>,
+    buf: EventBuffer,
     header_written: bool,
-    /// Events stay in `buf` (see [`Writer::keep_events`]).
-    keep: bool,
     /// LHE index (1-based) of each arena particle; 0 when not written.
     index: Vec<u32>,
     /// Arena ids of the written particles, in output order.
@@ -81,9 +79,8 @@ impl<W: Write> Writer<W> {
         Writer {
             inner,
             options,
-            buf: Vec::with_capacity(64 << 10),
+            buf: EventBuffer::with_capacity(64 << 10),
             header_written: false,
-            keep: false,
             index: Vec::new(),
             order: Vec::new(),
             vertex_state: Vec::new(),
@@ -112,17 +109,16 @@ impl<W: Write> Writer<W> {
     }
 
     /// Keep formatted events in this writer's buffer instead of writing them
-    /// to the output; [`Self::kept`] gives them. The parallel pipeline's
-    /// workers format batches this way: no copy of each event into a
-    /// batch buffer. (The header must have been skipped.)
+    /// to the output (see [`crate::io::AnyWriter::keep_events`]); [`Self::kept`] gives
+    /// them. (The header must have been skipped.)
     pub fn keep_events(&mut self) {
         debug_assert!(self.header_written);
-        self.keep = true;
+        self.buf.keep();
     }
 
     /// The events kept so far, when the writer keeps them (see [`Self::keep_events`]).
     pub fn kept(&mut self) -> Option<&mut Vec<u8>> {
-        self.keep.then_some(&mut self.buf)
+        self.buf.kept()
     }
 
     /// Treat the header as written: later events are formatted alone.
@@ -132,9 +128,7 @@ impl<W: Write> Writer<W> {
 
     /// Write one event (the header and init block first, once).
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
-        if !self.keep {
-            self.buf.clear();
-        }
+        self.buf.start_event();
         if !self.header_written {
             self.header(run, Some(event));
             self.header_written = true;
@@ -143,10 +137,9 @@ impl<W: Write> Writer<W> {
             Some(extra) => self.lhe_event(event, extra, run),
             None => self.other_event(event, run),
         }
-        if self.keep {
-            return Ok(());
-        }
-        self.flush_buf()
+        self.buf
+            .end_event(&mut self.inner)
+            .map_err(out_err("output"))
     }
 
     /// Write the header if no event was written, then `</LesHouchesEvents>` and the source's
