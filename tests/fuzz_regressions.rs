@@ -72,14 +72,13 @@ fn lhe_text_before_init_close_on_its_line() {
         ("init_closed_twice_on_a_line.lhe", "x</init></init>"),
     ] {
         let data = fixture("lhe", name);
-        let reader = lhe::Reader::new(&data[..], "t").expect("reads");
-        let run = reader.run_info().clone();
-        let mut events = Vec::new();
         let mut r = lhe::Reader::new(&data[..], "t").expect("reads");
+        let mut events = Vec::new();
         let mut e = Event::new();
         while r.read_event(&mut e).expect("reads") {
             events.push(e.clone());
         }
+        let run = r.run_info().clone();
         let mut w = lhe::Writer::new(Vec::new(), quirk_merge::io::WriteOptions::default());
         for e in &events {
             w.write_event(e, &run).expect("writes");
