@@ -220,6 +220,34 @@ impl<R: BufRead> LineReader<R> {
         &self.buf[self.line_start..self.line_end]
     }
 
+    /// The bytes after the lines returned so far that are already in the
+    /// buffer (empty while a line is pushed back). A reader that parses the
+    /// next line where it stands finds its end on the way and hands the line
+    /// over with [`LineReader::take_found_line`]: one pass over its bytes
+    /// instead of a search for the line end, then the parse.
+    #[inline]
+    pub fn unread(&self) -> &[u8] {
+        if self.pushed_back {
+            &[]
+        } else {
+            &self.buf[self.pos..self.end]
+        }
+    }
+
+    /// Take the next line as [`LineReader::next_line`] would, its `\n` being
+    /// `unread()[nl]`; false (nothing taken) when that is not a `\n` or the
+    /// line is too long, for [`LineReader::next_line`] to decide.
+    #[inline]
+    pub fn take_found_line(&mut self, nl: usize) -> bool {
+        let stop = self.pos + nl;
+        if self.pushed_back || nl > MAX_LINE_LEN || stop >= self.end || self.buf[stop] != b'\n' {
+            return false;
+        }
+        self.terminated = true;
+        self.take_line(stop, stop + 1);
+        true
+    }
+
     /// The next line without its line end, or `None` at the end of input.
     pub fn next_line(&mut self) -> Result<Option<&[u8]>> {
         if self.pushed_back {

@@ -74,6 +74,16 @@ struct EventCounts {
     e_line: u64,
 }
 
+/// Where the reading of an event's vertices and particles stands.
+struct Walk {
+    vertices_read: usize,
+    /// P lines still expected for the current vertex
+    remaining: usize,
+    /// of which orphans (they come first)
+    orphans_left: usize,
+    current_bc: i32,
+}
+
 impl Reader<std::io::Empty> {
     /// A reader of pieces of an input ([`Reader::reset_fragment`]) whose
     /// header and earlier events left `run`.
@@ -282,13 +292,27 @@ impl<R: BufRead> Reader<R> {
             ..counts
         };
 
-        let mut vertices_read = 0usize;
-        let mut remaining = 0usize; // P lines still expected for the current vertex
-        let mut orphans_left = 0usize; // of which orphans (they come first)
-        let mut current_bc = 0i32;
+        let mut w = Walk {
+            vertices_read: 0,
+            remaining: 0,
+            orphans_left: 0,
+            current_bc: 0,
+        };
         loop {
-            if vertices_read > 0 && vertices_read == counts.n_vtx && remaining == 0 {
-                self.check_event_end(&counts, current_bc)?;
+            if w.remaining > 0 {
+                // the common case, a P line: found and parsed in one pass
+                if let Some(end_bc) = self.parse_p_in_place(event) {
+                    self.place_particle(event, end_bc, &mut w)?;
+                    continue;
+                }
+            } else if w.vertices_read < counts.n_vtx {
+                if let Some(n) = self.parse_v_in_place(event) {
+                    self.place_vertex(event, n, &mut w)?;
+                    continue;
+                }
+            }
+            if w.vertices_read > 0 && w.vertices_read == counts.n_vtx && w.remaining == 0 {
+                self.check_event_end(&counts, w.current_bc)?;
                 break;
             }
             if !self.next_significant()? {
@@ -297,25 +321,27 @@ impl<R: BufRead> Reader<R> {
                 }
                 return Err(self.lines.truncated(incomplete(
                     &counts,
-                    vertices_read,
-                    remaining,
-                    current_bc,
+                    w.vertices_read,
+                    w.remaining,
+                    w.current_bc,
                 )));
             }
             let line = trim_start(self.lines.current());
             let kind = line_type(line);
             match kind {
                 b'P' => {
-                    if remaining == 0 {
-                        let msg = if vertices_read == 0 {
+                    if w.remaining == 0 {
+                        let msg = if w.vertices_read == 0 {
                             "P line before the event's first V line".to_string()
                         } else {
-                            format!("P line beyond the particles announced by vertex {current_bc}")
+                            format!(
+                                "P line beyond the particles announced by vertex {}",
+                                w.current_bc
+                            )
                         };
                         return Err(self.lines.error(msg));
                     }
                     let mut c = Cursor::after_type(line);
-                    let index = event.particles.len() as u32;
                     // parsed in place: a Particle returned by value went through the
                     // stack twice (store-forwarding stalls on the copy into the arena)
                     event.particles.push(Particle::default());
@@ -327,96 +353,36 @@ impl<R: BufRead> Reader<R> {
                             return Err(fail(&self.lines, "P", line, f));
                         }
                     };
-                    if particle.barcode <= 0 {
-                        return Err(self.lines.error(format!(
-                            "particle barcode {} is not positive (HepMC2 particle barcodes are > 0)",
-                            particle.barcode
-                        )));
-                    }
-                    if !self
-                        .scratch
-                        .particle_barcodes
-                        .insert(particle.barcode, index)
-                    {
-                        return Err(self.lines.error(format!(
-                            "particle barcode {} appears twice in the event",
-                            particle.barcode
-                        )));
-                    }
-                    let vertex = VertexId(event.vertices.len() as u32 - 1);
-                    if orphans_left > 0 {
-                        orphans_left -= 1;
-                        if end_bc != current_bc {
-                            return Err(self.lines.error(format!(
-                                "orphan incoming particle {} of vertex {current_bc} names end vertex {end_bc} (expected {current_bc})",
-                                particle.barcode
-                            )));
-                        }
-                        particle.end_vertex = Some(vertex);
-                    } else {
-                        if end_bc == current_bc {
-                            return Err(self.lines.error(format!(
-                                "particle {} ends at vertex {end_bc}, the vertex that produced it",
-                                particle.barcode
-                            )));
-                        }
-                        if end_bc != 0 {
-                            self.scratch.pending_ends.push(PendingEnd {
-                                particle: index,
-                                barcode: end_bc,
-                                line: self.lines.line_number(),
-                            });
-                        }
-                        particle.production_vertex = Some(vertex);
-                        if let Some(v) = event.vertices.last_mut() {
-                            v.outgoing.push(ParticleId(index));
-                        }
-                    }
-                    remaining -= 1;
+                    self.place_particle(event, end_bc, &mut w)?;
                 }
                 b'V' => {
-                    if remaining > 0 {
+                    if w.remaining > 0 {
                         return Err(self.lines.error(format!(
-                            "V line while vertex {current_bc} still expects {remaining} P line(s)"
+                            "V line while vertex {} still expects {} P line(s)",
+                            w.current_bc, w.remaining
                         )));
                     }
-                    if vertices_read == counts.n_vtx {
+                    if w.vertices_read == counts.n_vtx {
                         return Err(self.lines.error(format!(
                             "more V lines than the {} announced by the E line (line {})",
                             counts.n_vtx, counts.e_line
                         )));
                     }
                     let mut c = Cursor::after_type(line);
-                    let index = event.vertices.len() as u32;
                     // in place, as P lines
                     event.vertices.push(Vertex::default());
                     let vertex = event.vertices.last_mut().expect("just pushed");
-                    let (n_orphan, n_out) = match parse_v_line(&mut c, vertex) {
+                    let n = match parse_v_line(&mut c, vertex) {
                         Ok(n) => n,
                         Err(f) => {
                             event.vertices.pop();
                             return Err(fail(&self.lines, "V", line, f));
                         }
                     };
-                    if vertex.barcode >= 0 {
-                        return Err(self.lines.error(format!(
-                            "vertex barcode {} is not negative (HepMC2 vertex barcodes are < 0)",
-                            vertex.barcode
-                        )));
-                    }
-                    if !self.scratch.vertex_barcodes.insert(vertex.barcode, index) {
-                        return Err(self.lines.error(format!(
-                            "vertex barcode {} appears twice in the event",
-                            vertex.barcode
-                        )));
-                    }
-                    current_bc = vertex.barcode;
-                    vertices_read += 1;
-                    orphans_left = n_orphan;
-                    remaining = n_orphan.saturating_add(n_out);
+                    self.place_vertex(event, n, &mut w)?;
                 }
                 b'N' | b'U' | b'C' | b'H' | b'F' => {
-                    if vertices_read > 0 {
+                    if w.vertices_read > 0 {
                         return Err(self.lines.error(format!(
                             "{} line after the event's first V line (it belongs right after the E line)",
                             kind as char
@@ -467,9 +433,9 @@ impl<R: BufRead> Reader<R> {
                     }
                     return Err(self.lines.error(incomplete(
                         &counts,
-                        vertices_read,
-                        remaining,
-                        current_bc,
+                        w.vertices_read,
+                        w.remaining,
+                        w.current_bc,
                     )));
                 }
                 _ => {
@@ -481,9 +447,9 @@ impl<R: BufRead> Reader<R> {
                         }
                         return Err(self.lines.error(incomplete(
                             &counts,
-                            vertices_read,
-                            remaining,
-                            current_bc,
+                            w.vertices_read,
+                            w.remaining,
+                            w.current_bc,
                         )));
                     }
                     return Err(self.lines.error(format!(
@@ -497,6 +463,131 @@ impl<R: BufRead> Reader<R> {
         self.link(event, &counts)?;
         debug_assert!(event.check_links().is_ok(), "{:?}", event.check_links());
         Ok(true)
+    }
+
+    /// The next line parsed where it stands in the line buffer when it is a
+    /// well-formed `P` line (its particle pushed, the line taken); `None`, with
+    /// nothing changed, for anything else, which the line-by-line path then
+    /// reads (and reports) as it always does.
+    #[inline]
+    fn parse_p_in_place(&mut self, event: &mut Event) -> Option<i32> {
+        let rest = self.lines.unread();
+        if rest.len() < 2 || rest[0] != b'P' || !is_space(rest[1]) {
+            return None;
+        }
+        let mut c = Cursor::after_type(rest);
+        event.particles.push(Particle::default());
+        let particle = event.particles.last_mut().expect("just pushed");
+        if let Ok(end_bc) = parse_p_fields(&mut c, particle) {
+            c.skip();
+            if self.lines.take_found_line(c.i) {
+                return Some(end_bc);
+            }
+        }
+        event.particles.pop();
+        None
+    }
+
+    /// [`Reader::parse_p_in_place`] for a `V` line.
+    #[inline]
+    fn parse_v_in_place(&mut self, event: &mut Event) -> Option<(usize, usize)> {
+        let rest = self.lines.unread();
+        if rest.len() < 2 || rest[0] != b'V' || !is_space(rest[1]) {
+            return None;
+        }
+        let mut c = Cursor::after_type(rest);
+        event.vertices.push(Vertex::default());
+        let vertex = event.vertices.last_mut().expect("just pushed");
+        if let Ok(n) = parse_v_fields(&mut c, vertex) {
+            c.skip();
+            if self.lines.take_found_line(c.i) {
+                return Some(n);
+            }
+        }
+        event.vertices.pop();
+        None
+    }
+
+    /// Link the particle just parsed (the last of the arena) to the current
+    /// vertex, as an orphan incoming particle or an outgoing one.
+    #[inline]
+    fn place_particle(&mut self, event: &mut Event, end_bc: i32, w: &mut Walk) -> Result<()> {
+        let index = event.particles.len() as u32 - 1;
+        let particle = event.particles.last_mut().expect("just parsed");
+        if particle.barcode <= 0 {
+            return Err(self.lines.error(format!(
+                "particle barcode {} is not positive (HepMC2 particle barcodes are > 0)",
+                particle.barcode
+            )));
+        }
+        if !self
+            .scratch
+            .particle_barcodes
+            .insert(particle.barcode, index)
+        {
+            return Err(self.lines.error(format!(
+                "particle barcode {} appears twice in the event",
+                particle.barcode
+            )));
+        }
+        let vertex = VertexId(event.vertices.len() as u32 - 1);
+        let current_bc = w.current_bc;
+        if w.orphans_left > 0 {
+            w.orphans_left -= 1;
+            if end_bc != current_bc {
+                return Err(self.lines.error(format!(
+                    "orphan incoming particle {} of vertex {current_bc} names end vertex {end_bc} (expected {current_bc})",
+                    particle.barcode
+                )));
+            }
+            particle.end_vertex = Some(vertex);
+        } else {
+            if end_bc == current_bc {
+                return Err(self.lines.error(format!(
+                    "particle {} ends at vertex {end_bc}, the vertex that produced it",
+                    particle.barcode
+                )));
+            }
+            if end_bc != 0 {
+                self.scratch.pending_ends.push(PendingEnd {
+                    particle: index,
+                    barcode: end_bc,
+                    line: self.lines.line_number(),
+                });
+            }
+            particle.production_vertex = Some(vertex);
+            if let Some(v) = event.vertices.last_mut() {
+                v.outgoing.push(ParticleId(index));
+            }
+        }
+        w.remaining -= 1;
+        Ok(())
+    }
+
+    /// Register the vertex just parsed (the last of the arena): its barcode,
+    /// and the P lines it announced.
+    #[inline]
+    fn place_vertex(&mut self, event: &mut Event, n: (usize, usize), w: &mut Walk) -> Result<()> {
+        let (n_orphan, n_out) = n;
+        let index = event.vertices.len() as u32 - 1;
+        let vertex = event.vertices.last_mut().expect("just parsed");
+        if vertex.barcode >= 0 {
+            return Err(self.lines.error(format!(
+                "vertex barcode {} is not negative (HepMC2 vertex barcodes are < 0)",
+                vertex.barcode
+            )));
+        }
+        if !self.scratch.vertex_barcodes.insert(vertex.barcode, index) {
+            return Err(self.lines.error(format!(
+                "vertex barcode {} appears twice in the event",
+                vertex.barcode
+            )));
+        }
+        w.current_bc = vertex.barcode;
+        w.vertices_read += 1;
+        w.orphans_left = n_orphan;
+        w.remaining = n_orphan.saturating_add(n_out);
+        Ok(())
     }
 
     /// The counts say the event is complete: the next line must start another
@@ -715,11 +806,13 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A token ends at `j`: a blank, the end of the line, or a `\n` (a
+    /// cursor over the line buffer, where the line's end is found on the way).
     #[inline]
     fn at_separator(&self, j: usize) -> bool {
         match self.s.get(j) {
             None => true,
-            Some(&b) => is_space(b),
+            Some(&b) => is_space(b) || b == b'\n',
         }
     }
 
@@ -1005,6 +1098,14 @@ fn parse_f_line(c: &mut Cursor<'_>) -> Result<PdfInfo, Fail> {
 }
 
 fn parse_v_line(c: &mut Cursor<'_>, v: &mut Vertex) -> Result<(usize, usize), Fail> {
+    let n = parse_v_fields(c, v)?;
+    c.end()?;
+    Ok(n)
+}
+
+/// The fields of a V line (what may follow them is the caller's to check).
+#[inline]
+fn parse_v_fields(c: &mut Cursor<'_>, v: &mut Vertex) -> Result<(usize, usize), Fail> {
     v.barcode = c.i32("the vertex barcode")?;
     v.status = c.i32("the vertex id")?;
     let x = c.f64("x")?;
@@ -1019,12 +1120,18 @@ fn parse_v_line(c: &mut Cursor<'_>, v: &mut Vertex) -> Result<(usize, usize), Fa
         v.weights
             .push(c.f64("a vertex weight (as many as announced)")?);
     }
-    c.end()?;
     Ok((n_orphan, n_out))
 }
 
-#[inline]
 fn parse_p_line(c: &mut Cursor<'_>, p: &mut Particle) -> Result<i32, Fail> {
+    let end_bc = parse_p_fields(c, p)?;
+    c.end()?;
+    Ok(end_bc)
+}
+
+/// The fields of a P line (what may follow them is the caller's to check).
+#[inline]
+fn parse_p_fields(c: &mut Cursor<'_>, p: &mut Particle) -> Result<i32, Fail> {
     p.barcode = c.i32("the particle barcode")?;
     p.pdg_id = c.i32("the PDG id")?;
     let px = c.f64("px")?;
@@ -1043,7 +1150,6 @@ fn parse_p_line(c: &mut Cursor<'_>, p: &mut Particle) -> Result<i32, Fail> {
         let value = c.i32("a flow value")?;
         p.flows.push((index, value));
     }
-    c.end()?;
     Ok(end_bc)
 }
 
@@ -1282,5 +1388,107 @@ mod tests {
         assert_eq!(e.signal_vertex, None);
         assert_eq!(e.beams, [None, None]);
         assert_eq!(r.unresolved_references(), 2);
+    }
+
+    /// Hands out at most `step` bytes per read (the step changing from read
+    /// to read), so that lines end up cut at every place by the buffer's end.
+    struct Trickle<'a> {
+        data: &'a [u8],
+        step: usize,
+        n: usize,
+    }
+
+    impl std::io::Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            self.n += 1;
+            let k = (1 + (self.n * 7919) % self.step)
+                .min(out.len())
+                .min(self.data.len());
+            out[..k].copy_from_slice(&self.data[..k]);
+            self.data = &self.data[k..];
+            Ok(k)
+        }
+    }
+
+    /// The events of `r`, shown (unset lifetimes are NaN: `==` on events would fail).
+    fn events_of<R: BufRead>(r: R) -> Vec<String> {
+        let mut r = Reader::new(r, "t").unwrap();
+        let mut out = Vec::new();
+        let mut e = Event::new();
+        while r.read_event(&mut e).unwrap() {
+            out.push(format!("{e:?}"));
+        }
+        out
+    }
+
+    /// P and V lines are parsed where they stand in the line buffer unless a
+    /// line is cut by its end (or is not well formed): the events must not
+    /// depend on where reads cut the lines, nor on CRLF line ends or blanks
+    /// at the line ends, which the in-place path handles too.
+    #[test]
+    fn events_do_not_depend_on_where_reads_cut_the_lines() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/scalar_m2000_gg.hepmc2.gz"
+        );
+        let mut text = Vec::new();
+        std::io::Read::read_to_end(
+            &mut crate::io::input::open(path).expect("fixture").reader,
+            &mut text,
+        )
+        .unwrap();
+        // the first five events
+        let cut = text
+            .windows(3)
+            .enumerate()
+            .filter(|(_, w)| *w == b"\nE ")
+            .nth(5)
+            .map(|(i, _)| i + 1)
+            .unwrap();
+        let mut text = text[..cut].to_vec();
+        text.extend_from_slice(END);
+        text.push(b'\n');
+        let whole = events_of(&text[..]);
+        assert_eq!(whole.len(), 5);
+        assert!(
+            whole
+                .iter()
+                .map(|e| e.matches("Particle {").count())
+                .sum::<usize>()
+                > 1000
+        );
+        for step in [1, 2, 13, 100, 4096] {
+            let cut = events_of(std::io::BufReader::with_capacity(
+                4,
+                Trickle {
+                    data: &text,
+                    step,
+                    n: 0,
+                },
+            ));
+            assert!(cut == whole, "reads of up to {step} bytes");
+        }
+        let crlf: Vec<u8> = text
+            .iter()
+            .flat_map(|&b| {
+                if b == b'\n' {
+                    vec![b'\r', b'\n']
+                } else {
+                    vec![b]
+                }
+            })
+            .collect();
+        assert!(events_of(&crlf[..]) == whole, "CRLF");
+        let blanks: Vec<u8> = text
+            .iter()
+            .flat_map(|&b| {
+                if b == b'\n' {
+                    vec![b' ', b'\t', b'\n']
+                } else {
+                    vec![b]
+                }
+            })
+            .collect();
+        assert!(events_of(&blanks[..]) == whole, "blanks at the line ends");
     }
 }
