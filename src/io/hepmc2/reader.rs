@@ -1390,24 +1390,44 @@ mod tests {
         assert_eq!(r.unresolved_references(), 2);
     }
 
-    /// Hands out at most `step` bytes per read (the step changing from read
-    /// to read), so that lines end up cut at every place by the buffer's end.
+    /// Hands out `data` in reads of the sizes `size` gives (at least one
+    /// byte), so that lines end up cut by the buffer's end where the test wants.
     struct Trickle<'a> {
         data: &'a [u8],
-        step: usize,
-        n: usize,
+        size: Box<dyn FnMut() -> usize + 'a>,
     }
 
     impl std::io::Read for Trickle<'_> {
         fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            self.n += 1;
-            let k = (1 + (self.n * 7919) % self.step)
-                .min(out.len())
-                .min(self.data.len());
+            let k = (self.size)().max(1).min(out.len()).min(self.data.len());
             out[..k].copy_from_slice(&self.data[..k]);
             self.data = &self.data[k..];
             Ok(k)
         }
+    }
+
+    /// Reads of up to `step` bytes, the size changing from read to read.
+    fn trickle(data: &[u8], step: usize) -> std::io::BufReader<Trickle<'_>> {
+        let mut n = 0usize;
+        let size = Box::new(move || {
+            n += 1;
+            1 + (n * 7919) % step
+        });
+        std::io::BufReader::with_capacity(4, Trickle { data, size })
+    }
+
+    /// A first read of `first` bytes, then the rest.
+    fn two_reads(data: &[u8], first: usize) -> std::io::BufReader<Trickle<'_>> {
+        let mut n = 0usize;
+        let size = Box::new(move || {
+            n += 1;
+            if n == 1 {
+                first
+            } else {
+                usize::MAX
+            }
+        });
+        std::io::BufReader::with_capacity(4, Trickle { data, size })
     }
 
     /// The events of `r`, shown (unset lifetimes are NaN: `==` on events would fail).
@@ -1458,14 +1478,7 @@ mod tests {
                 > 1000
         );
         for step in [1, 2, 13, 100, 4096] {
-            let cut = events_of(std::io::BufReader::with_capacity(
-                4,
-                Trickle {
-                    data: &text,
-                    step,
-                    n: 0,
-                },
-            ));
+            let cut = events_of(trickle(&text, step));
             assert!(cut == whole, "reads of up to {step} bytes");
         }
         let crlf: Vec<u8> = text
@@ -1490,5 +1503,25 @@ mod tests {
             })
             .collect();
         assert!(events_of(&blanks[..]) == whole, "blanks at the line ends");
+    }
+
+    /// Two reads, the first of `first` bytes: every line cut at every place.
+    #[test]
+    fn events_do_not_depend_on_where_one_read_ends() {
+        let text = format!(
+            "{HEAD}E 7 -1 -1 -1 -1 0 -2 2 10001 10002 0 1 1.5\nN 1 \"nominal\"\nU GEV MM\n\
+             V -1 0 0 0 0 0 0 1 0\nP 10001 2212 0 0 6500 6500 0.938 4 0 0 -2 0\n\
+             V -2 11 1.5 -2.25e-3 0 3 1 2 0\nP 10002 21 0 0 868.1918463931057 868.1918463931057 0 21 0 0 -2 2 1 101 2 102\n\
+             P 10003 35 0 0 -286.37037102166335 2022.754063807875 2002.3800871093847 62 0 0 0 0\n\
+             P 10004 -2 1e-3 2 3 4 0.33 1 0.5 0.25 0 1 1 501\n\
+             E 8 -1 -1 -1 -1 0 0 0 0 0 0 1 2\n{}\n",
+            std::str::from_utf8(END).unwrap()
+        );
+        let whole = events_of(text.as_bytes());
+        assert_eq!(whole.len(), 2);
+        for first in 1..text.len() {
+            let cut = events_of(two_reads(text.as_bytes(), first));
+            assert!(cut == whole, "first read of {first} bytes");
+        }
     }
 }

@@ -319,6 +319,12 @@ impl<R: BufRead> Reader<R> {
 
         let mut at_end = false;
         loop {
+            // the common case, a P line: found and parsed in one pass
+            if let Some(fields) = self.particle_in_place() {
+                self.links.lines += 1;
+                self.place_particle(event, fields)?;
+                continue;
+            }
             if self.lines.next_line()?.is_none() {
                 at_end = true;
                 break;
@@ -473,6 +479,28 @@ impl<R: BufRead> Reader<R> {
             Some(f) => f,
             None => self.slow_particle()?,
         };
+        self.place_particle(event, fields)
+    }
+
+    /// The next line parsed where it stands in the line buffer when it is a
+    /// `P` line the fast path takes (the line then taken); `None`, with nothing
+    /// changed, for anything else, which the line-by-line path then reads (and
+    /// reports) as it always does.
+    #[inline]
+    fn particle_in_place(&mut self) -> Option<ParticleFields> {
+        let rest = self.lines.unread();
+        if rest.len() < 2 || rest[0] != b'P' || !is_space(rest[1]) {
+            return None;
+        }
+        let mut c = Cursor { s: rest, i: 1 };
+        let fields = particle_fields(&mut c)?;
+        c.skip_space();
+        self.lines.take_found_line(c.i).then_some(fields)
+    }
+
+    /// Add the particle of a `P` line to the event, checking its id and parent.
+    #[inline]
+    fn place_particle(&mut self, event: &mut Event, fields: ParticleFields) -> Result<()> {
         let ParticleFields {
             id,
             parent,
@@ -1304,13 +1332,21 @@ struct ParticleFields {
 #[inline]
 fn fast_particle(s: &[u8]) -> Option<ParticleFields> {
     let mut c = Cursor { s, i: 0 };
+    let fields = particle_fields(&mut c)?;
+    c.at_end().then_some(fields)
+}
+
+/// The fields of a `P` line after the record letter, by the fast path (what
+/// may follow them is the caller's to check).
+#[inline]
+fn particle_fields(c: &mut Cursor<'_>) -> Option<ParticleFields> {
     let id = c.int()?;
     let parent = c.int()?;
     let pdg_id = i32::try_from(c.int()?).ok()?;
     let momentum = FourVector::new(c.float()?, c.float()?, c.float()?, c.float()?);
     let mass = c.float()?;
     let status = i32::try_from(c.int()?).ok()?;
-    c.at_end().then_some(ParticleFields {
+    Some(ParticleFields {
         id,
         parent,
         pdg_id,
@@ -1334,9 +1370,11 @@ impl Cursor<'_> {
         }
     }
 
+    /// A token ends at `at`: a blank, the end of the line, or a `\n` (a
+    /// cursor over the line buffer, where the line's end is found on the way).
     #[inline]
     fn ends_token(&self, at: usize) -> bool {
-        at == self.s.len() || is_space(self.s[at])
+        at == self.s.len() || is_space(self.s[at]) || self.s[at] == b'\n'
     }
 
     #[inline]
@@ -1708,5 +1746,128 @@ mod tests {
         let junk = format!("{HEAD}{}\nE 1 0 0\n", super::END);
         assert!(message(read_all(&junk).unwrap_err())
             .contains("after 'HepMC::Asciiv3-END_EVENT_LISTING'"));
+    }
+
+    /// Hands out `data` in reads of the sizes `size` gives (at least one
+    /// byte), so that lines end up cut by the buffer's end where the test wants.
+    struct Trickle<'a> {
+        data: &'a [u8],
+        size: Box<dyn FnMut() -> usize + 'a>,
+    }
+
+    impl std::io::Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            let k = (self.size)().max(1).min(out.len()).min(self.data.len());
+            out[..k].copy_from_slice(&self.data[..k]);
+            self.data = &self.data[k..];
+            Ok(k)
+        }
+    }
+
+    /// Reads of up to `step` bytes, the size changing from read to read.
+    fn trickle(data: &[u8], step: usize) -> std::io::BufReader<Trickle<'_>> {
+        let mut n = 0usize;
+        let size = Box::new(move || {
+            n += 1;
+            1 + (n * 7919) % step
+        });
+        std::io::BufReader::with_capacity(4, Trickle { data, size })
+    }
+
+    /// A first read of `first` bytes, then the rest.
+    fn two_reads(data: &[u8], first: usize) -> std::io::BufReader<Trickle<'_>> {
+        let mut n = 0usize;
+        let size = Box::new(move || {
+            n += 1;
+            if n == 1 {
+                first
+            } else {
+                usize::MAX
+            }
+        });
+        std::io::BufReader::with_capacity(4, Trickle { data, size })
+    }
+
+    /// The events of `r`, shown (unset lifetimes are NaN: `==` on events would fail).
+    fn events_of<R: BufRead>(r: R) -> Vec<String> {
+        let mut r = Reader::new(r, "t").unwrap();
+        let mut out = Vec::new();
+        let mut e = Event::new();
+        while r.read_event(&mut e).unwrap() {
+            out.push(format!("{e:?}"));
+        }
+        out
+    }
+
+    /// P lines are parsed where they stand in the line buffer unless a line
+    /// is cut by its end (or is unusual): the events must not depend on where
+    /// reads cut the lines, nor on CRLF line ends or blanks at the line ends.
+    #[test]
+    fn events_do_not_depend_on_where_reads_cut_the_lines() {
+        // five events of the HepMC2 fixture, written as HepMC3
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/scalar_m2000_gg.hepmc2.gz"
+        );
+        let input = crate::io::input::open(path).expect("fixture");
+        let mut r2 = crate::io::hepmc2::Reader::new(input.reader, "fixture").unwrap();
+        let mut w = crate::io::hepmc3::Writer::new(Vec::new(), Default::default());
+        let mut e = Event::new();
+        for _ in 0..5 {
+            assert!(r2.read_event(&mut e).unwrap());
+            w.write_event(&e, r2.run_info()).unwrap();
+        }
+        let text = w.finish(r2.run_info()).unwrap();
+        let whole = events_of(&text[..]);
+        assert_eq!(whole.len(), 5);
+        assert!(
+            whole
+                .iter()
+                .map(|e| e.matches("Particle {").count())
+                .sum::<usize>()
+                > 1000
+        );
+        for step in [1, 2, 13, 100, 4096] {
+            let cut = events_of(trickle(&text, step));
+            assert!(cut == whole, "reads of up to {step} bytes");
+        }
+        let crlf: Vec<u8> = text
+            .iter()
+            .flat_map(|&b| {
+                if b == b'\n' {
+                    vec![b'\r', b'\n']
+                } else {
+                    vec![b]
+                }
+            })
+            .collect();
+        assert!(events_of(&crlf[..]) == whole, "CRLF");
+        // (blanks after an A line's value are part of the value: P lines only)
+        let mut blanks = Vec::new();
+        for line in text.split_inclusive(|&b| b == b'\n') {
+            if line.starts_with(b"P ") {
+                blanks.extend_from_slice(&line[..line.len() - 1]);
+                blanks.extend_from_slice(b" \t\n");
+            } else {
+                blanks.extend_from_slice(line);
+            }
+        }
+        assert!(events_of(&blanks[..]) == whole, "blanks at the line ends");
+    }
+
+    /// Two reads, the first of `first` bytes: every line cut at every place.
+    #[test]
+    fn events_do_not_depend_on_where_one_read_ends() {
+        let text = format!(
+            "{HEAD}E 1 3 6\nU GEV MM\nP 1 0 11 0 0 1 1 0 4\nP 2 1 11 0 0 1 1 0 2\nP 3 0 -11 0 0 -1 1 0 4\n\
+             V -3 0 [2,3]\nP 4 -3 23 0 0 0 2 2 22\nP 5 4 13 0 0 1 1 0 1\nP 6 4 -13 0 0 -1 1 0 11\n\
+             E 2 0 1\nP 1 0 22 1.5e-3 -2.25 1e2 100.01 0 1\n"
+        );
+        let whole = events_of(text.as_bytes());
+        assert_eq!(whole.len(), 2);
+        for first in 1..text.len() {
+            let cut = events_of(two_reads(text.as_bytes(), first));
+            assert!(cut == whole, "first read of {first} bytes");
+        }
     }
 }
