@@ -1,9 +1,11 @@
 //! HepMC2 `IO_GenEvent` reader (the format and the choices are described in the
 //! [module documentation](super)).
 //!
-//! The hot path (`P` lines) parses numbers straight from the line buffer with
-//! a byte cursor: no allocation per line, no UTF-8 validation, no tokenizer
-//! pass before the number parsers.
+//! The hot path (`P` and `V` lines) parses numbers straight from the line
+//! buffer with a byte cursor: no allocation per line, no UTF-8 validation, no
+//! tokenizer pass before the number parsers, and no search for the line end
+//! first (the parse finds it; a line it does not take whole, cut by the end
+//! of the bytes read or not well formed, is read line by line as any other).
 
 use super::BarcodeMap;
 use crate::error::{Error, Position, Result};
