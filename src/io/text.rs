@@ -613,6 +613,87 @@ pub fn show(tok: &[u8]) -> String {
     out
 }
 
+/// Inputs that hand their bytes out in reads of chosen sizes, for tests of
+/// readers that parse lines where they stand in the buffer: the lines end
+/// up cut by the end of the bytes read where the test wants.
+#[cfg(test)]
+pub(crate) mod test_reads {
+    use crate::event::Event;
+    use std::io::BufReader;
+
+    /// Hands out `data` in reads of the sizes `size` gives (at least one byte).
+    pub struct Trickle<'a> {
+        data: &'a [u8],
+        size: Box<dyn FnMut() -> usize + 'a>,
+    }
+
+    impl std::io::Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            let k = (self.size)().max(1).min(out.len()).min(self.data.len());
+            out[..k].copy_from_slice(&self.data[..k]);
+            self.data = &self.data[k..];
+            Ok(k)
+        }
+    }
+
+    /// Reads of up to `step` bytes, the size changing from read to read.
+    pub fn trickle(data: &[u8], step: usize) -> BufReader<Trickle<'_>> {
+        let mut n = 0usize;
+        let size = Box::new(move || {
+            n += 1;
+            1 + (n * 7919) % step
+        });
+        BufReader::with_capacity(4, Trickle { data, size })
+    }
+
+    /// A first read of `first` bytes, then the rest.
+    pub fn two_reads(data: &[u8], first: usize) -> BufReader<Trickle<'_>> {
+        let mut n = 0usize;
+        let size = Box::new(move || {
+            n += 1;
+            if n == 1 {
+                first
+            } else {
+                usize::MAX
+            }
+        });
+        BufReader::with_capacity(4, Trickle { data, size })
+    }
+
+    /// Check that `text` gives the same events (as `events_of` shows them)
+    /// read whole, in reads of random sizes and with CRLF line ends; the events.
+    pub fn same_events_however_cut(
+        text: &[u8],
+        events_of: &dyn Fn(&mut dyn std::io::BufRead) -> Vec<String>,
+    ) -> Vec<String> {
+        let whole = events_of(&mut &text[..]);
+        let particles: usize = whole.iter().map(|e| e.matches("Particle {").count()).sum();
+        assert!(particles > 1000, "{particles} particles");
+        for step in [1, 2, 13, 100, 4096] {
+            let cut = events_of(&mut trickle(text, step));
+            assert!(cut == whole, "reads of up to {step} bytes");
+        }
+        let mut crlf = Vec::with_capacity(text.len() * 2);
+        for line in text.split_inclusive(|&b| b == b'\n') {
+            crlf.extend_from_slice(line.strip_suffix(b"\n").unwrap_or(line));
+            crlf.extend_from_slice(b"\r\n");
+        }
+        assert!(events_of(&mut &crlf[..]) == whole, "CRLF");
+        whole
+    }
+
+    /// Every event `next` reads, shown (unset lifetimes are NaN: `==` on
+    /// events would fail).
+    pub fn shown(mut next: impl FnMut(&mut Event) -> crate::Result<bool>) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut e = Event::new();
+        while next(&mut e).unwrap() {
+            out.push(format!("{e:?}"));
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

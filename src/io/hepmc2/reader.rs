@@ -303,12 +303,14 @@ impl<R: BufRead> Reader<R> {
         loop {
             if w.remaining > 0 {
                 // the common case, a P line: found and parsed in one pass
-                if let Some(end_bc) = self.parse_p_in_place(event) {
+                if let Some(end_bc) =
+                    self.parse_in_place(b'P', &mut event.particles, parse_p_fields)
+                {
                     self.place_particle(event, end_bc, &mut w)?;
                     continue;
                 }
             } else if w.vertices_read < counts.n_vtx {
-                if let Some(n) = self.parse_v_in_place(event) {
+                if let Some(n) = self.parse_in_place(b'V', &mut event.vertices, parse_v_fields) {
                     self.place_vertex(event, n, &mut w)?;
                     continue;
                 }
@@ -468,45 +470,31 @@ impl<R: BufRead> Reader<R> {
     }
 
     /// The next line parsed where it stands in the line buffer when it is a
-    /// well-formed `P` line (its particle pushed, the line taken); `None`, with
-    /// nothing changed, for anything else, which the line-by-line path then
-    /// reads (and reports) as it always does.
-    #[inline]
-    fn parse_p_in_place(&mut self, event: &mut Event) -> Option<i32> {
+    /// well-formed line of type `letter` (its element pushed onto `arena` by
+    /// `parse`, the line taken); `None`, with nothing changed, for anything
+    /// else, which the line-by-line path then reads (and reports) as it
+    /// always does.
+    #[inline(always)]
+    fn parse_in_place<T: Default, N>(
+        &mut self,
+        letter: u8,
+        arena: &mut Vec<T>,
+        parse: impl FnOnce(&mut Cursor<'_>, &mut T) -> Result<N, Fail>,
+    ) -> Option<N> {
         let rest = self.lines.unread();
-        if rest.len() < 2 || rest[0] != b'P' || !is_space(rest[1]) {
+        if rest.len() < 2 || rest[0] != letter || !is_space(rest[1]) {
             return None;
         }
         let mut c = Cursor::after_type(rest);
-        event.particles.push(Particle::default());
-        let particle = event.particles.last_mut().expect("just pushed");
-        if let Ok(end_bc) = parse_p_fields(&mut c, particle) {
-            c.skip();
-            if self.lines.take_found_line(c.i) {
-                return Some(end_bc);
-            }
-        }
-        event.particles.pop();
-        None
-    }
-
-    /// [`Reader::parse_p_in_place`] for a `V` line.
-    #[inline]
-    fn parse_v_in_place(&mut self, event: &mut Event) -> Option<(usize, usize)> {
-        let rest = self.lines.unread();
-        if rest.len() < 2 || rest[0] != b'V' || !is_space(rest[1]) {
-            return None;
-        }
-        let mut c = Cursor::after_type(rest);
-        event.vertices.push(Vertex::default());
-        let vertex = event.vertices.last_mut().expect("just pushed");
-        if let Ok(n) = parse_v_fields(&mut c, vertex) {
+        arena.push(T::default());
+        let slot = arena.last_mut().expect("just pushed");
+        if let Ok(n) = parse(&mut c, slot) {
             c.skip();
             if self.lines.take_found_line(c.i) {
                 return Some(n);
             }
         }
-        event.vertices.pop();
+        arena.pop();
         None
     }
 
@@ -1158,6 +1146,7 @@ fn parse_p_fields(c: &mut Cursor<'_>, p: &mut Particle) -> Result<i32, Fail> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::text::test_reads::{same_events_however_cut, shown, two_reads};
 
     const HEAD: &str = "HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n";
 
@@ -1392,55 +1381,10 @@ mod tests {
         assert_eq!(r.unresolved_references(), 2);
     }
 
-    /// Hands out `data` in reads of the sizes `size` gives (at least one
-    /// byte), so that lines end up cut by the buffer's end where the test wants.
-    struct Trickle<'a> {
-        data: &'a [u8],
-        size: Box<dyn FnMut() -> usize + 'a>,
-    }
-
-    impl std::io::Read for Trickle<'_> {
-        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            let k = (self.size)().max(1).min(out.len()).min(self.data.len());
-            out[..k].copy_from_slice(&self.data[..k]);
-            self.data = &self.data[k..];
-            Ok(k)
-        }
-    }
-
-    /// Reads of up to `step` bytes, the size changing from read to read.
-    fn trickle(data: &[u8], step: usize) -> std::io::BufReader<Trickle<'_>> {
-        let mut n = 0usize;
-        let size = Box::new(move || {
-            n += 1;
-            1 + (n * 7919) % step
-        });
-        std::io::BufReader::with_capacity(4, Trickle { data, size })
-    }
-
-    /// A first read of `first` bytes, then the rest.
-    fn two_reads(data: &[u8], first: usize) -> std::io::BufReader<Trickle<'_>> {
-        let mut n = 0usize;
-        let size = Box::new(move || {
-            n += 1;
-            if n == 1 {
-                first
-            } else {
-                usize::MAX
-            }
-        });
-        std::io::BufReader::with_capacity(4, Trickle { data, size })
-    }
-
-    /// The events of `r`, shown (unset lifetimes are NaN: `==` on events would fail).
+    /// The events of `r`, shown.
     fn events_of<R: BufRead>(r: R) -> Vec<String> {
         let mut r = Reader::new(r, "t").unwrap();
-        let mut out = Vec::new();
-        let mut e = Event::new();
-        while r.read_event(&mut e).unwrap() {
-            out.push(format!("{e:?}"));
-        }
-        out
+        shown(|e| r.read_event(e))
     }
 
     /// P and V lines are parsed where they stand in the line buffer unless a
@@ -1470,30 +1414,8 @@ mod tests {
         let mut text = text[..cut].to_vec();
         text.extend_from_slice(END);
         text.push(b'\n');
-        let whole = events_of(&text[..]);
+        let whole = same_events_however_cut(&text, &|r| events_of(r));
         assert_eq!(whole.len(), 5);
-        assert!(
-            whole
-                .iter()
-                .map(|e| e.matches("Particle {").count())
-                .sum::<usize>()
-                > 1000
-        );
-        for step in [1, 2, 13, 100, 4096] {
-            let cut = events_of(trickle(&text, step));
-            assert!(cut == whole, "reads of up to {step} bytes");
-        }
-        let crlf: Vec<u8> = text
-            .iter()
-            .flat_map(|&b| {
-                if b == b'\n' {
-                    vec![b'\r', b'\n']
-                } else {
-                    vec![b]
-                }
-            })
-            .collect();
-        assert!(events_of(&crlf[..]) == whole, "CRLF");
         let blanks: Vec<u8> = text
             .iter()
             .flat_map(|&b| {

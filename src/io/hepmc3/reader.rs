@@ -1466,6 +1466,7 @@ fn optional_position(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::text::test_reads::{same_events_however_cut, shown, two_reads};
 
     const HEAD: &str = "HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\n";
 
@@ -1748,55 +1749,10 @@ mod tests {
             .contains("after 'HepMC::Asciiv3-END_EVENT_LISTING'"));
     }
 
-    /// Hands out `data` in reads of the sizes `size` gives (at least one
-    /// byte), so that lines end up cut by the buffer's end where the test wants.
-    struct Trickle<'a> {
-        data: &'a [u8],
-        size: Box<dyn FnMut() -> usize + 'a>,
-    }
-
-    impl std::io::Read for Trickle<'_> {
-        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            let k = (self.size)().max(1).min(out.len()).min(self.data.len());
-            out[..k].copy_from_slice(&self.data[..k]);
-            self.data = &self.data[k..];
-            Ok(k)
-        }
-    }
-
-    /// Reads of up to `step` bytes, the size changing from read to read.
-    fn trickle(data: &[u8], step: usize) -> std::io::BufReader<Trickle<'_>> {
-        let mut n = 0usize;
-        let size = Box::new(move || {
-            n += 1;
-            1 + (n * 7919) % step
-        });
-        std::io::BufReader::with_capacity(4, Trickle { data, size })
-    }
-
-    /// A first read of `first` bytes, then the rest.
-    fn two_reads(data: &[u8], first: usize) -> std::io::BufReader<Trickle<'_>> {
-        let mut n = 0usize;
-        let size = Box::new(move || {
-            n += 1;
-            if n == 1 {
-                first
-            } else {
-                usize::MAX
-            }
-        });
-        std::io::BufReader::with_capacity(4, Trickle { data, size })
-    }
-
-    /// The events of `r`, shown (unset lifetimes are NaN: `==` on events would fail).
+    /// The events of `r`, shown.
     fn events_of<R: BufRead>(r: R) -> Vec<String> {
         let mut r = Reader::new(r, "t").unwrap();
-        let mut out = Vec::new();
-        let mut e = Event::new();
-        while r.read_event(&mut e).unwrap() {
-            out.push(format!("{e:?}"));
-        }
-        out
+        shown(|e| r.read_event(e))
     }
 
     /// P lines are parsed where they stand in the line buffer unless a line
@@ -1818,30 +1774,8 @@ mod tests {
             w.write_event(&e, r2.run_info()).unwrap();
         }
         let text = w.finish(r2.run_info()).unwrap();
-        let whole = events_of(&text[..]);
+        let whole = same_events_however_cut(&text, &|r| events_of(r));
         assert_eq!(whole.len(), 5);
-        assert!(
-            whole
-                .iter()
-                .map(|e| e.matches("Particle {").count())
-                .sum::<usize>()
-                > 1000
-        );
-        for step in [1, 2, 13, 100, 4096] {
-            let cut = events_of(trickle(&text, step));
-            assert!(cut == whole, "reads of up to {step} bytes");
-        }
-        let crlf: Vec<u8> = text
-            .iter()
-            .flat_map(|&b| {
-                if b == b'\n' {
-                    vec![b'\r', b'\n']
-                } else {
-                    vec![b]
-                }
-            })
-            .collect();
-        assert!(events_of(&crlf[..]) == whole, "CRLF");
         // (blanks after an A line's value are part of the value: P lines only)
         let mut blanks = Vec::new();
         for line in text.split_inclusive(|&b| b == b'\n') {
