@@ -646,6 +646,17 @@ pub(crate) mod test_reads {
         BufReader::with_capacity(4, Trickle { data, size })
     }
 
+    /// Reads of `step` bytes each (the last one shorter), as a pipe may deliver them.
+    pub fn steady(data: &[u8], step: usize) -> BufReader<Trickle<'_>> {
+        BufReader::with_capacity(
+            4,
+            Trickle {
+                data,
+                size: Box::new(move || step),
+            },
+        )
+    }
+
     /// A first read of `first` bytes, then the rest.
     pub fn two_reads(data: &[u8], first: usize) -> BufReader<Trickle<'_>> {
         let mut n = 0usize;
@@ -714,17 +725,6 @@ mod tests {
         assert!(r.next_line().unwrap().is_none());
     }
 
-    /// Delivers its bytes a few at a time, as a pipe may.
-    struct Trickle<'a>(&'a [u8], usize);
-    impl std::io::Read for Trickle<'_> {
-        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
-            let n = self.1.min(out.len()).min(self.0.len());
-            out[..n].copy_from_slice(&self.0[..n]);
-            self.0 = &self.0[n..];
-            Ok(n)
-        }
-    }
-
     /// Lines of every length around the buffer's size (moved to its front,
     /// grown past it), from reads of every size: each one comes back whole,
     /// numbered, pushed back on request, and `into_inner` gives the rest.
@@ -754,7 +754,7 @@ mod tests {
         text.extend_from_slice(b"tail");
         want.push(b"tail".to_vec());
         for step in [1, 3, 4096, 1 << 30] {
-            let mut r = LineReader::new(std::io::BufReader::new(Trickle(&text, step)), "t");
+            let mut r = LineReader::new(test_reads::steady(&text, step), "t");
             for (n, w) in want.iter().enumerate() {
                 let got = r.next_line().unwrap().unwrap().to_vec();
                 assert!(got == *w, "step {step}: line {} ({} bytes)", n + 1, w.len());

@@ -346,17 +346,8 @@ impl<R: BufRead> Reader<R> {
                         return Err(self.lines.error(msg));
                     }
                     let mut c = Cursor::after_type(line);
-                    // parsed in place: a Particle returned by value went through the
-                    // stack twice (store-forwarding stalls on the copy into the arena)
-                    event.particles.push(Particle::default());
-                    let particle = event.particles.last_mut().expect("just pushed");
-                    let end_bc = match parse_p_line(&mut c, particle) {
-                        Ok(bc) => bc,
-                        Err(f) => {
-                            event.particles.pop();
-                            return Err(fail(&self.lines, "P", line, f));
-                        }
-                    };
+                    let end_bc = parse_into_slot(&mut event.particles, |p| parse_p_line(&mut c, p))
+                        .map_err(|f| fail(&self.lines, "P", line, f))?;
                     self.place_particle(event, end_bc, &mut w)?;
                 }
                 b'V' => {
@@ -373,16 +364,8 @@ impl<R: BufRead> Reader<R> {
                         )));
                     }
                     let mut c = Cursor::after_type(line);
-                    // in place, as P lines
-                    event.vertices.push(Vertex::default());
-                    let vertex = event.vertices.last_mut().expect("just pushed");
-                    let n = match parse_v_line(&mut c, vertex) {
-                        Ok(n) => n,
-                        Err(f) => {
-                            event.vertices.pop();
-                            return Err(fail(&self.lines, "V", line, f));
-                        }
-                    };
+                    let n = parse_into_slot(&mut event.vertices, |v| parse_v_line(&mut c, v))
+                        .map_err(|f| fail(&self.lines, "V", line, f))?;
                     self.place_vertex(event, n, &mut w)?;
                 }
                 b'N' | b'U' | b'C' | b'H' | b'F' => {
@@ -486,13 +469,10 @@ impl<R: BufRead> Reader<R> {
             return None;
         }
         let mut c = Cursor::after_type(rest);
-        arena.push(T::default());
-        let slot = arena.last_mut().expect("just pushed");
-        if let Ok(n) = parse(&mut c, slot) {
-            c.skip();
-            if self.lines.take_found_line(c.i) {
-                return Some(n);
-            }
+        let n = parse_into_slot(arena, |slot| parse(&mut c, slot)).ok()?;
+        c.skip();
+        if self.lines.take_found_line(c.i) {
+            return Some(n);
         }
         arena.pop();
         None
@@ -1111,6 +1091,22 @@ fn parse_v_fields(c: &mut Cursor<'_>, v: &mut Vertex) -> Result<(usize, usize), 
             .push(c.f64("a vertex weight (as many as announced)")?);
     }
     Ok((n_orphan, n_out))
+}
+
+/// Parse into a new element at the end of `arena`, removed again when the
+/// parse fails. In place: a Particle returned by value went through the stack
+/// twice (store-forwarding stalls on the copy into the arena).
+#[inline(always)]
+fn parse_into_slot<T: Default, N>(
+    arena: &mut Vec<T>,
+    parse: impl FnOnce(&mut T) -> Result<N, Fail>,
+) -> Result<N, Fail> {
+    arena.push(T::default());
+    let result = parse(arena.last_mut().expect("just pushed"));
+    if result.is_err() {
+        arena.pop();
+    }
+    result
 }
 
 fn parse_p_line(c: &mut Cursor<'_>, p: &mut Particle) -> Result<i32, Fail> {
