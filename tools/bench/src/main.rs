@@ -501,9 +501,9 @@ fn numbers_of(path: &Path) -> Result<Numbers> {
 
 /// Convert the numbers of `bytes` bytes of input: the sample's numbers as many
 /// times as the sample fits, then those of the part of it that is left; floats
-/// with fast-float2, integers with a byte loop. Returns the bytes covered
+/// with `float`, integers with a byte loop. Returns the bytes covered
 /// (in `events`) and the numbers converted (in `particles`).
-fn parse_numbers(n: &Numbers, bytes: u64) -> Counts {
+fn parse_numbers(n: &Numbers, bytes: u64, float: fn(&[u8]) -> Option<f64>) -> Counts {
     let sample = n.text.len().max(1) as u64;
     let mut ints: u64 = 0;
     let mut floats = 0.0f64;
@@ -512,7 +512,7 @@ fn parse_numbers(n: &Numbers, bytes: u64) -> Counts {
         for &(o, len, is_float) in tokens {
             let tok = &n.text[o as usize..o as usize + len as usize];
             if is_float {
-                floats += fast_float2::parse::<f64, _>(tok).unwrap_or(0.0);
+                floats += float(tok).unwrap_or(0.0);
             } else {
                 let (neg, d) = match tok.split_first() {
                     Some((b'-', d)) => (true, d),
@@ -1057,6 +1057,11 @@ const CAT: &str = "`cat > /dev/null` (limit)";
 const FLOOR: &str = "zmij + itoa, numbers only (floor)";
 const FLOOR_RYU: &str = "ryu + itoa, numbers only";
 const PARSE_FLOOR: &str = "fast-float2 + byte loop, numbers only (floor)";
+const OUR_CONVERSION: &str = "quirk-merge's decimal + byte loop, numbers only";
+
+fn ff2_parse(tok: &[u8]) -> Option<f64> {
+    fast_float2::parse::<f64, _>(tok).ok()
+}
 
 fn machine_facts() -> String {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -1161,14 +1166,35 @@ fn run() -> Result<()> {
         };
         // the parsing floor: the file's numbers converted, from a list made beforehand
         let numbers = numbers_of(path)?;
-        let mut floor_f = || Ok(parse_numbers(&numbers, input.bytes));
+        let mut floor_f = || Ok(parse_numbers(&numbers, input.bytes, ff2_parse));
+        // the same conversions with our own converter: how much of our reading
+        // is converting numbers at all
+        let mut conv_f = || {
+            Ok(parse_numbers(
+                &numbers,
+                input.bytes,
+                quirk_merge::io::decimal::parse,
+            ))
+        };
         let has_crate = matches!(format, Format::HepMC2 | Format::Lhe);
         let mut timed = if has_crate {
-            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f, &mut crate_f])?
+            best_of_rounds(
+                repeats,
+                &mut [&mut ours_f, &mut floor_f, &mut conv_f, &mut crate_f],
+            )?
         } else {
-            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f])?
+            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f, &mut conv_f])?
         };
         let crate_timed = if has_crate { timed.pop() } else { None };
+        let (t, conv) = timed.pop().context("no run")?;
+        rep.add(&task, OUR_CONVERSION, 0, conv.events, t);
+        rep.check(
+            format!(
+                "{task}: our converter converts the floor's numbers ({} in {} bytes)",
+                conv.particles, conv.events
+            ),
+            conv.particles > 0 && conv.events == input.bytes,
+        );
         let (t, floor) = timed.pop().context("no run")?;
         rep.add(&task, PARSE_FLOOR, 0, floor.events, t);
         rep.check(
@@ -1503,6 +1529,15 @@ fn print_table(rep: &Report, o: &Opts) {
                 ours.t.cpu / (cat.t.cpu + fl.t.cpu),
                 ours.t.wall / (cat.t.wall + fl.t.wall)
             );
+            if let Some(conv) = rep.get(&task, OUR_CONVERSION) {
+                println!(
+                    "- {task}: converting the numbers alone takes {:.0}% of our reading time (CPU) with our converter ({:.2}x the time fast-float2 takes), `cat` {:.0}%: the rest, {:.0}%, is finding the fields and building the events",
+                    100.0 * conv.t.cpu / ours.t.cpu,
+                    conv.t.cpu / fl.t.cpu,
+                    100.0 * cat.t.cpu / ours.t.cpu,
+                    100.0 * (1.0 - (conv.t.cpu + cat.t.cpu) / ours.t.cpu)
+                );
+            }
         }
         let task = format!("write {fmt}");
         if let (Some(ours), Some(fl)) = (rep.get(&task, OURS), rep.get(&task, FLOOR)) {
