@@ -1177,33 +1177,25 @@ fn run() -> Result<()> {
             ))
         };
         let has_crate = matches!(format, Format::HepMC2 | Format::Lhe);
-        let mut timed = if has_crate {
-            best_of_rounds(
-                repeats,
-                &mut [&mut ours_f, &mut floor_f, &mut conv_f, &mut crate_f],
-            )?
-        } else {
-            best_of_rounds(repeats, &mut [&mut ours_f, &mut floor_f, &mut conv_f])?
-        };
+        let mut tools: Vec<&mut dyn FnMut() -> Result<Counts>> =
+            vec![&mut ours_f, &mut floor_f, &mut conv_f];
+        if has_crate {
+            tools.push(&mut crate_f);
+        }
+        let mut timed = best_of_rounds(repeats, &mut tools)?;
         let crate_timed = if has_crate { timed.pop() } else { None };
-        let (t, conv) = timed.pop().context("no run")?;
-        rep.add(&task, OUR_CONVERSION, 0, conv.events, t);
-        rep.check(
-            format!(
-                "{task}: our converter converts the floor's numbers ({} in {} bytes)",
-                conv.particles, conv.events
-            ),
-            conv.particles > 0 && conv.events == input.bytes,
-        );
-        let (t, floor) = timed.pop().context("no run")?;
-        rep.add(&task, PARSE_FLOOR, 0, floor.events, t);
-        rep.check(
-            format!(
-                "{task}: the parsing floor converts numbers ({} in {} bytes)",
-                floor.particles, floor.events
-            ),
-            floor.particles > 0 && floor.events == input.bytes,
-        );
+        // the two conversion rows: every number of the input's bytes converted
+        for (row, what) in [
+            (OUR_CONVERSION, "our converter converts the floor's numbers"),
+            (PARSE_FLOOR, "the parsing floor converts numbers"),
+        ] {
+            let (t, c) = timed.pop().context("no run")?;
+            rep.add(&task, row, 0, c.events, t);
+            rep.check(
+                format!("{task}: {what} ({} in {} bytes)", c.particles, c.events),
+                c.particles > 0 && c.events == input.bytes,
+            );
+        }
         let (t, ours) = timed.pop().context("no run")?;
         rep.add(&task, OURS, ours.events, input.bytes, t);
         rep.check(
