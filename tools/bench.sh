@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reading and writing speed of quirk-merge against every baseline, in one run:
 # cat > /dev/null (the limit), the hepmc2 and lhef crates, pyhepmc, pylhe, and
-# the time just to format the same numbers (zmij/ryu + itoa). Prints a markdown
+# the time just to format the same numbers (zmij/ryu + itoa); each input also gzipped
+# (level 6), read by us, inflated alone (zlib-rs, miniz_oxide) and by gzip -dc. Prints a markdown
 # table (MB/s, events/s, ratios) and the issue-5 targets with PASS/MISS.
 #
 #   tools/bench.sh                     inputs of >= 200 MB each, best of 5 (tools timed in turns)

@@ -13,8 +13,8 @@ longer, the machine (not the pipeline) is the bound.
 
 Inputs: the fixtures (quirk_pairs_m1000.lhe repeated to 2000 events, the jets
 file recycled) and the HepMC2/LHE inputs of tools/bench.sh in the workdir
-(target/bench/bench.hepmc2, bench.hepmc3, bench.lhe; jobs whose input is missing are left out
-with a notice).
+(target/bench/bench.hepmc2, bench.hepmc3, bench.lhe, and bench.hepmc2.gz, the first one
+compressed at level 6; jobs whose input is missing are left out with a notice).
 """
 import argparse
 import os
@@ -84,6 +84,8 @@ def main():
         ("quirk-convert HepMC3 -> HepMC2", "bench.hepmc3", "/dev/null", ["--to", "hepmc2"]),
         ("quirk-convert LHE -> HepMC2", "bench.lhe", "/dev/null", ["--to", "hepmc2"]),
         ("quirk-convert HepMC2 -> HepMC3.gz", "bench.hepmc2", "par.hepmc3.gz", []),
+        # gzip in: the reading thread inflates, the workers parse and format
+        ("quirk-convert HepMC2.gz -> HepMC3", "bench.hepmc2.gz", "/dev/null", ["--to", "hepmc3"]),
     ]:
         path = os.path.join(args.workdir, src)
         if not os.path.exists(path):

@@ -3,7 +3,9 @@
 //! reading; for writing, the time just to format the same numbers with
 //! zmij + itoa, the fastest shortest-float printer, and with ryu + itoa), all
 //! in one run. Prints a markdown table with MB/s, events/s and ratios, then the
-//! issue-5 targets with PASS/MISS.
+//! issue-5 targets with PASS/MISS. Each input is also read compressed (as
+//! `gzip -6` writes it), beside our inflate alone (flate2 with zlib-rs), the
+//! inflate flate2 uses by default (miniz_oxide) and `gzip -dc`.
 //!
 //! The machine may be shared: every measurement records wall time and CPU
 //! time (user + system, getrusage), and the rates and ratios are computed
@@ -164,17 +166,24 @@ fn best_of_rounds<T>(
     Ok(best.into_iter().flatten().collect())
 }
 
-/// Best of `repeats` runs of `cat path > /dev/null` (CPU time of the child from RUSAGE_CHILDREN).
-fn cat_time(path: &Path, repeats: usize) -> Result<Timing> {
+/// Best of `repeats` runs of `cmd... path > /dev/null` (`cat`, `gzip -dc`),
+/// CPU time of the child from RUSAGE_CHILDREN.
+fn child_time(cmd: &[&str], path: &Path, repeats: usize) -> Result<Timing> {
     let mut best: Option<Timing> = None;
     for _ in 0..repeats {
         let (w0, c0) = (Instant::now(), rusage_seconds(libc::RUSAGE_CHILDREN));
-        let status = Command::new("cat")
+        let status = Command::new(cmd[0])
+            .args(&cmd[1..])
             .arg(path)
             .stdout(File::create("/dev/null")?)
             .status()
-            .context("running cat")?;
-        ensure!(status.success(), "cat {} failed", path.display());
+            .with_context(|| format!("running {}", cmd[0]))?;
+        ensure!(
+            status.success(),
+            "{} {} failed",
+            cmd.join(" "),
+            path.display()
+        );
         let t = Timing {
             wall: w0.elapsed().as_secs_f64(),
             cpu: rusage_seconds(libc::RUSAGE_CHILDREN) - c0,
@@ -182,6 +191,10 @@ fn cat_time(path: &Path, repeats: usize) -> Result<Timing> {
         best = Some(best.map_or(t, |b| b.min(t)));
     }
     best.ok_or_else(|| anyhow!("no run"))
+}
+
+fn cat_time(path: &Path, repeats: usize) -> Result<Timing> {
+    child_time(&["cat"], path, repeats)
 }
 
 // ---------------------------------------------------------------- inputs
@@ -537,6 +550,133 @@ fn parse_numbers(n: &Numbers, bytes: u64, float: fn(&[u8]) -> Option<f64>) -> Co
         events: bytes,
         particles: count,
     }
+}
+
+// ---------------------------------------------------------------- gzip
+
+/// The input compressed as `gzip -6` writes it (one member, a plain 10-byte
+/// header), built once and reused while the plain input is unchanged.
+fn gzip_input(input: &BenchInput, out: &Path) -> Result<PathBuf> {
+    let meta = std::fs::metadata(&input.path)?;
+    let mtime = meta
+        .modified()?
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let key = format!(
+        "v1 gzip level 6 of {} ({} bytes, modified {mtime})",
+        input.path.display(),
+        meta.len()
+    );
+    let stamp = out.with_extension("gz.stamp");
+    if out.exists() && std::fs::read_to_string(&stamp).is_ok_and(|s| s == key) {
+        return Ok(out.into());
+    }
+    let mut src = File::open(&input.path)?;
+    let mut enc = flate2::write::GzEncoder::new(
+        BufWriter::with_capacity(1 << 20, File::create(out)?),
+        flate2::Compression::new(6),
+    );
+    std::io::copy(&mut src, &mut enc)?;
+    enc.finish()?
+        .into_inner()
+        .map_err(|e| anyhow!("writing {}: {}", out.display(), e.error()))?
+        .sync_all()?;
+    std::fs::write(&stamp, key)?;
+    Ok(out.into())
+}
+
+/// Inflate only, through our input layer (`io::input::open`: flate2 with the
+/// zlib-rs backend, CRC checked), into a 1 MiB buffer as our readers read:
+/// the bytes of text.
+fn inflate_ours(path: &Path) -> Result<Counts> {
+    let mut input = io::input::open(path_str(path)?)?;
+    ensure!(input.gzip, "{} is not gzip", path.display());
+    let mut buf = vec![0u8; 1 << 20];
+    let mut n = 0u64;
+    loop {
+        match input.reader.read(&mut buf)? {
+            0 => break,
+            k => n += k as u64,
+        }
+    }
+    Ok(Counts {
+        events: n,
+        particles: 0,
+    })
+}
+
+/// Inflate only with miniz_oxide (the backend flate2 uses by default),
+/// streaming from 256 KiB reads into a 1 MiB buffer, the CRC and length of
+/// the trailer checked as flate2 checks them: the bytes of text. Reads the
+/// one-member files of [`gzip_input`].
+fn inflate_miniz(path: &Path) -> Result<Counts> {
+    use miniz_oxide::inflate::stream::{inflate, InflateState};
+    use miniz_oxide::{DataFormat, MZError, MZFlush, MZStatus};
+    use std::io::{Seek, SeekFrom};
+    let mut f = File::open(path)?;
+    let mut head = [0u8; 10];
+    f.read_exact(&mut head)?;
+    ensure!(
+        head[..4] == [0x1f, 0x8b, 8, 0],
+        "{}: not a gzip member with a plain 10-byte header",
+        path.display()
+    );
+    let mut trailer = [0u8; 8];
+    f.seek(SeekFrom::End(-8))?;
+    f.read_exact(&mut trailer)?;
+    f.seek(SeekFrom::Start(10))?;
+    let mut state = InflateState::new_boxed(DataFormat::Raw);
+    let mut inbuf = vec![0u8; 256 << 10];
+    let mut out = vec![0u8; 1 << 20];
+    let mut crc = crc32fast::Hasher::new();
+    let (mut lo, mut hi, mut eof) = (0usize, 0usize, false);
+    let mut total = 0u64;
+    loop {
+        if lo == hi && !eof {
+            hi = f.read(&mut inbuf)?;
+            lo = 0;
+            eof = hi == 0;
+        }
+        let r = inflate(&mut state, &inbuf[lo..hi], &mut out, MZFlush::None);
+        lo += r.bytes_consumed;
+        crc.update(&out[..r.bytes_written]);
+        total += r.bytes_written as u64;
+        match r.status {
+            Ok(MZStatus::StreamEnd) => break,
+            Ok(_) => {}
+            Err(MZError::Buf) if lo == hi && !eof => {}
+            Err(e) => bail!(
+                "miniz_oxide: {e:?} after {total} bytes of {}",
+                path.display()
+            ),
+        }
+        ensure!(
+            !(eof && r.bytes_written == 0 && r.bytes_consumed == 0),
+            "{}: truncated deflate stream",
+            path.display()
+        );
+    }
+    let want_crc = u32::from_le_bytes(trailer[..4].try_into()?);
+    let want_len = u32::from_le_bytes(trailer[4..].try_into()?);
+    ensure!(
+        crc.finalize() == want_crc && total as u32 == want_len,
+        "{}: CRC or length does not match the gzip trailer",
+        path.display()
+    );
+    Ok(Counts {
+        events: total,
+        particles: 0,
+    })
+}
+
+/// True when a `gzip` program runs here (for the `gzip -dc` row).
+fn have_gzip() -> bool {
+    Command::new("gzip")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
 }
 
 // ---------------------------------------------------------------- python
@@ -1058,6 +1198,9 @@ const FLOOR: &str = "zmij + itoa, numbers only (floor)";
 const FLOOR_RYU: &str = "ryu + itoa, numbers only";
 const PARSE_FLOOR: &str = "fast-float2 + byte loop, numbers only (floor)";
 const OUR_CONVERSION: &str = "quirk-merge's decimal + byte loop, numbers only";
+const INFLATE_OURS: &str = "inflate only: our input layer, flate2 + zlib-rs (limit)";
+const INFLATE_MINIZ: &str = "inflate only: miniz_oxide (flate2's default backend)";
+const GZIP_DC: &str = "`gzip -dc > /dev/null`";
 
 fn ff2_parse(tok: &[u8]) -> Option<f64> {
     fast_float2::parse::<f64, _>(tok).ok()
@@ -1251,6 +1394,45 @@ fn run() -> Result<()> {
                     c.particles == ours.particles,
                 );
             }
+        }
+
+        // reading gzip: the same input as `gzip -6` writes it; ours (inflate and
+        // parse), our inflate alone, miniz_oxide's, and `gzip -dc`
+        let gz = gzip_input(&input, &o.workdir.join(format!("bench.{fmt}.gz")))?;
+        let task = format!("read {fmt}.gz");
+        let mut ours_f = || ours_read(&gz);
+        let mut zlib_f = || inflate_ours(&gz);
+        let mut miniz_f = || inflate_miniz(&gz);
+        let mut timed =
+            best_of_rounds(repeats, &mut [&mut ours_f, &mut zlib_f, &mut miniz_f])?.into_iter();
+        let (t, c) = timed.next().context("no run")?;
+        rep.add(&task, OURS, c.events, input.bytes, t);
+        rep.check(
+            format!(
+                "{task}: quirk-merge reads {} of {} events",
+                c.events, input.events
+            ),
+            c == ours,
+        );
+        for (row, name) in [
+            (INFLATE_OURS, "our input layer"),
+            (INFLATE_MINIZ, "miniz_oxide"),
+        ] {
+            let (t, c) = timed.next().context("no run")?;
+            rep.add(&task, row, 0, c.events, t);
+            rep.check(
+                format!(
+                    "{task}: {name} inflates {} of {} bytes",
+                    c.events, input.bytes
+                ),
+                c.events == input.bytes,
+            );
+        }
+        if have_gzip() {
+            let t = child_time(&["gzip", "-dc"], &gz, repeats)?;
+            rep.add(&task, GZIP_DC, 0, input.bytes, t);
+        } else {
+            eprintln!("NOTICE: no gzip program: the `gzip -dc` row is left out");
         }
 
         if format == Format::Lhe {
@@ -1530,6 +1712,19 @@ fn print_table(rep: &Report, o: &Opts) {
                     100.0 * (1.0 - (conv.t.cpu + cat.t.cpu) / ours.t.cpu)
                 );
             }
+        }
+        let task = format!("read {fmt}.gz");
+        if let (Some(ours), Some(z), Some(m)) = (
+            rep.get(&task, OURS),
+            rep.get(&task, INFLATE_OURS),
+            rep.get(&task, INFLATE_MINIZ),
+        ) {
+            println!(
+                "- {task}: {:.0} MB/s of text; inflating alone takes {:.0}% of that time (CPU); our inflate (zlib-rs) is {:.2}x as fast as miniz_oxide, flate2's default backend",
+                ours.bytes as f64 / ours.t.cpu / 1e6,
+                100.0 * z.t.cpu / ours.t.cpu,
+                m.t.cpu / z.t.cpu
+            );
         }
         let task = format!("write {fmt}");
         if let (Some(ours), Some(fl)) = (rep.get(&task, OURS), rep.get(&task, FLOOR)) {
