@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Peak resident memory (GNU time's "Maximum resident set size") of
 #  1. quirk-convert reading a >= 2 GB HepMC2 file (BIG: the bench input SMALL repeated) to
-#     /dev/null, with --threads 1 and 2, and SMALL itself for comparison;
+#     /dev/null, with --threads 1 and 2, and SMALL itself for comparison; BIG gzipped (gzip -1);
 #  2. quirk-merge on a large production file (the quirk-pair LHE repeated) to /dev/null.
 # Target (issue 5): under 64 MB, independent of the input size. Prints a markdown table.
 # The big inputs are deleted at the end (--keep keeps them).
@@ -43,7 +43,7 @@ big="$workdir/memory-big.hepmc2"
 prod="$workdir/memory-production.lhe"
 gen_jets="$workdir/memory-jets.hepmc2"
 cleanup() {
-  if [ "$keep" = 0 ]; then rm -f "$big" "$prod" "$gen_jets"; fi
+  if [ "$keep" = 0 ]; then rm -f "$big" "$big.gz" "$prod" "$gen_jets"; fi
 }
 trap cleanup EXIT
 
@@ -85,6 +85,18 @@ measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc3 --threads 1" "$big" "$bi
   "$bin/quirk-convert" "$big" /dev/null --to hepmc3 --threads 1 --quiet
 measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc2 --threads 2" "$big" "$big_events" \
   "$bin/quirk-convert" "$big" /dev/null --to hepmc2 --threads 2 --quiet
+# the same gzipped: the inflate's state is bounded too
+if command -v gzip >/dev/null; then
+  echo "compressing $big (gzip -1)" >&2
+  gzip -1 -c "$big" > "$big.gz"
+  measure "quirk-convert BIG.hepmc2.gz /dev/null --to hepmc3 --threads 1" "$big.gz" "$big_events" \
+    "$bin/quirk-convert" "$big.gz" /dev/null --to hepmc3 --threads 1 --quiet
+  measure "quirk-convert BIG.hepmc2.gz /dev/null --to hepmc3 --threads 2" "$big.gz" "$big_events" \
+    "$bin/quirk-convert" "$big.gz" /dev/null --to hepmc3 --threads 2 --quiet
+  rm -f "$big.gz"
+else
+  echo "NOTICE: no gzip program: the gzip rows are left out" >&2
+fi
 rm -f "$big"
 
 # ---- 2. quirk-merge on a large production file

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job end to end on the shipped fixtures, as CI runs it: quirk-merge
 # (E_frac 0.2 and 1.0, HepMC2 and HepMC3), pyhepmc reads the output, the
-# Delphes rules hold, --threads changes no byte, and quirk-observe builds the
+# Delphes rules hold, --threads changes no byte, gzip output is one valid stream for
+# gzip, zcat and pyhepmc, and quirk-observe builds the
 # selection table of the two signals against the dijet fixture, with
 # N_tracks rising with E_frac. Prints one PASS/FAIL line per check and a
 # closing 'N passed, N failed' line.
@@ -39,6 +40,25 @@ for path, want in ((sys.argv[1], 200), (sys.argv[2], 20)):
                 raise AssertionError(f"{path}: event {n} has no quirk annihilation vertex")
     assert n == want, (path, n)
 print("pyhepmc read every event; the annihilation vertices conserve four-momentum")
+PY
+# gzip output: independent 1 MiB members compressed in the workers; every gzip reader must
+# see one stream with the plain output's bytes (about 6 MB here: several members)
+check "gzip output (--threads 2): gzip -t passes, zcat gives the plain bytes" bash -c "
+  '$BIN/quirk-merge' $F/quirk_pairs_m1000.lhe --jets $F/scalar_m2000_gg.hepmc2.gz --recycle-jets --efrac 0.6 -n 20 --format hepmc3 -q --threads 2 -o '$W/sig.hepmc3.gz' &&
+  gzip -t '$W/sig.hepmc3.gz' && zcat '$W/sig.hepmc3.gz' | cmp - '$W/sig.hepmc3'"
+check "gzip output: several members, pyhepmc reads every event" python3 - "$W/sig.hepmc3.gz" <<'PY'
+import sys, zlib, pyhepmc
+data, members = open(sys.argv[1], "rb").read(), 0
+while data:
+    d = zlib.decompressobj(wbits=31)
+    d.decompress(data)
+    assert d.eof, "a member ends early"
+    members, data = members + 1, d.unused_data
+assert members >= 2, members
+with pyhepmc.open(sys.argv[1]) as f:
+    n = sum(1 for _ in f)
+assert n == 20, n
+print(f"{members} gzip members; pyhepmc read {n} events")
 PY
 for ef in 0.2 1.0; do
   check "quirk-observe observe efrac $ef" "$BIN/quirk-observe" observe "$W/sig_$ef.hepmc2" -o "$W/sig_$ef.csv"
