@@ -1537,9 +1537,14 @@ impl<'a> NumFields<'a> {
         }
     }
 
+    /// A byte loop, not [`crate::io::text::skip_blanks`]'s eight bytes at a
+    /// time: here the branch predictor runs ahead to the next column, where
+    /// the word-wide skip made each field's start wait on a load, a mask and a
+    /// bit count (LHE reading 8-10% faster; tools/bench/NOTES.md).
     #[inline]
     fn skip_space(&mut self) {
-        self.rest = crate::io::text::skip_blanks(self.rest);
+        let n = self.rest.iter().take_while(|&&b| b <= b' ').count();
+        self.rest = &self.rest[n..];
     }
 
     #[inline]
