@@ -94,6 +94,34 @@ fn lhe_text_before_init_close_on_its_line() {
     }
 }
 
+/// `<init<init>` (found by the fuzzer in session 9): the first `<init` is no tag (a `<`
+/// follows it), the second opens the block, and the text before it became a header line of its
+/// own, which ended in `<init` and so opened the block one line early when read back (an
+/// unclosed `<init>` tag: an error on the second read). `<header<init>` would likewise have
+/// opened a header around the block. Such a line is now refused on the first read, with the
+/// line and the broken tag in the message.
+#[test]
+fn lhe_tag_cut_off_by_the_init_tag_is_refused() {
+    let data = fixture("lhe", "init_tag_cut_off_by_init.lhe");
+    let err = lhe::Reader::new(&data[..], "t").err().expect("refused");
+    assert_eq!(
+        err.to_string(),
+        "t:2: a broken tag before the <init> tag: '<init'"
+    );
+    let text = String::from_utf8(data.clone()).unwrap();
+    let header = text.replace("<init<init>", "<header<init>");
+    let err = lhe::Reader::new(header.as_bytes(), "t")
+        .err()
+        .expect("refused");
+    assert!(err.to_string().contains("'<header'"), "{err}");
+    // text before the tag that reads back the same is kept, as before
+    let fine = text.replace("<init<init>", "<!-- a comment --> <init>");
+    let r = lhe::Reader::new(fine.as_bytes(), "t").expect("reads");
+    let header = &r.run_info().lhe.as_ref().expect("LHE run").header;
+    assert_eq!(header, "<!-- a comment --> \n");
+    harness::lhe(&data);
+}
+
 /// HepMC3 attributes repeated on one vertex (`A -5 weights`, twice) or particle: the reader
 /// understood the first copy and kept the second verbatim, the writer put verbatim attributes
 /// before the understood ones, so the two values swapped on every read and write. Now the last
@@ -206,4 +234,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 7;
+const FIXTURES: usize = 8;

@@ -971,7 +971,7 @@ fn push_lossy(out: &mut String, bytes: &[u8]) {
 // Header and init
 
 /// Tracks comments, CDATA sections and the `<header>` block while scanning header lines.
-#[derive(Default)]
+#[derive(Default, Clone, Copy)]
 struct XmlScan {
     comment: bool,
     cdata: bool,
@@ -1098,9 +1098,21 @@ fn read_header<R: BufRead>(
             );
             return Err(lines.error(message));
         }
+        let before = scan;
         if let Some(k) = scan.find_init(line) {
             let prefix = &line[..k];
             if !prefix.trim_ascii().is_empty() {
+                // The text before the tag becomes a header line of its own, so it
+                // must read back as the same text: a `<header` or `<init` cut off
+                // by the tag (`<init<init>`) would open a tag at that line's end.
+                let mut again = before;
+                if again.find_init(prefix).is_some() || again.inside() {
+                    let message = format!(
+                        "a broken tag before the <init> tag: '{}'",
+                        show(prefix.trim_ascii())
+                    );
+                    return Err(lines.error(message));
+                }
                 push_lossy(&mut extra.header, prefix);
                 extra.header.push('\n');
             }
