@@ -94,12 +94,12 @@ fn lhe_text_before_init_close_on_its_line() {
     }
 }
 
-/// `<init<init>` (found by the fuzzer in session 9): the first `<init` is no tag (a `<`
-/// follows it), the second opens the block, and the text before it became a header line of its
-/// own, which ended in `<init` and so opened the block one line early when read back (an
-/// unclosed `<init>` tag: an error on the second read). `<header<init>` would likewise have
-/// opened a header around the block. Such a line is now refused on the first read, with the
-/// line and the broken tag in the message.
+/// `<init<init>` and `  <event n <init>` (found by the fuzzer in session 9): the text before
+/// the `<init>` tag became a header line of its own, which read back differently. Ending in
+/// `<init` (the first `<init` is no tag: a `<` follows it), it opened the block one line early
+/// (an unclosed `<init>` tag); `<header<init>` would have opened a header around the block; an
+/// `<event` tag is an event before `<init>`. Such lines are now refused on the first read,
+/// with the line and the text in the message, as the second read refused them.
 #[test]
 fn lhe_tag_cut_off_by_the_init_tag_is_refused() {
     let data = fixture("lhe", "init_tag_cut_off_by_init.lhe");
@@ -114,6 +114,10 @@ fn lhe_tag_cut_off_by_the_init_tag_is_refused() {
         .err()
         .expect("refused");
     assert!(err.to_string().contains("'<header'"), "{err}");
+    let data2 = fixture("lhe", "event_tag_before_init_on_its_line.lhe");
+    let err = lhe::Reader::new(&data2[..], "t").err().expect("refused");
+    assert_eq!(err.to_string(), "t:2: expected <init> before '<event n'");
+    harness::lhe(&data2);
     // text before the tag that reads back the same is kept, as before
     let fine = text.replace("<init<init>", "<!-- a comment --> <init>");
     let r = lhe::Reader::new(fine.as_bytes(), "t").expect("reads");
@@ -234,4 +238,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 8;
+const FIXTURES: usize = 9;

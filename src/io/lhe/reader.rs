@@ -1103,14 +1103,17 @@ fn read_header<R: BufRead>(
             let prefix = &line[..k];
             if !prefix.trim_ascii().is_empty() {
                 // The text before the tag becomes a header line of its own, so it
-                // must read back as the same text: a `<header` or `<init` cut off
-                // by the tag (`<init<init>`) would open a tag at that line's end.
+                // must pass as one: a `<header` or `<init` cut off by the tag
+                // (`<init<init>`) would open a tag at that line's end, and an
+                // `<event` tag before it is an event before `<init>`.
                 let mut again = before;
+                let t = prefix.trim_ascii();
                 if again.find_init(prefix).is_some() || again.inside() {
-                    let message = format!(
-                        "a broken tag before the <init> tag: '{}'",
-                        show(prefix.trim_ascii())
-                    );
+                    let message = format!("a broken tag before the <init> tag: '{}'", show(t));
+                    return Err(lines.error(message));
+                }
+                if is_tag(t, b"event") || is_tag(t, b"/LesHouchesEvents") {
+                    let message = format!("expected <init> before '{}'", show(t));
                     return Err(lines.error(message));
                 }
                 push_lossy(&mut extra.header, prefix);
