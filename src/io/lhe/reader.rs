@@ -1112,8 +1112,7 @@ fn read_header<R: BufRead>(
                     let message = format!("a broken tag before the <init> tag: '{}'", show(t));
                     return Err(lines.error(message));
                 }
-                if is_tag(t, b"event") || is_tag(t, b"/LesHouchesEvents") {
-                    let message = format!("expected <init> before '{}'", show(t));
+                if let Some(message) = event_before_init(t) {
                     return Err(lines.error(message));
                 }
                 push_lossy(&mut extra.header, prefix);
@@ -1122,15 +1121,20 @@ fn read_header<R: BufRead>(
             return Ok(line[k..].to_vec());
         }
         if !scan.inside() {
-            let t = line.trim_ascii_start();
-            if is_tag(t, b"event") || is_tag(t, b"/LesHouchesEvents") {
-                let message = format!("expected <init> before '{}'", show(t));
+            if let Some(message) = event_before_init(line.trim_ascii_start()) {
                 return Err(lines.error(message));
             }
         }
         push_lossy(&mut extra.header, line);
         extra.header.push('\n');
     }
+}
+
+/// The error for header text `t` (from its first byte that is not a blank)
+/// that starts an event or closes the file: `<init>` has not been met yet.
+fn event_before_init(t: &[u8]) -> Option<String> {
+    (is_tag(t, b"event") || is_tag(t, b"/LesHouchesEvents"))
+        .then(|| format!("expected <init> before '{}'", show(t)))
 }
 
 /// Read the init block from its tag (`init_line`) to `</init>`.

@@ -317,6 +317,13 @@ fn source_text(source: &Path, format: Format) -> Result<Vec<u8>> {
     Ok(text)
 }
 
+/// Where the key an input was built with is kept: `NAME.stamp` beside `NAME`.
+fn stamp_of(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".stamp");
+    PathBuf::from(name)
+}
+
 /// Build (or reuse) an input of at least `size` bytes: the source's header, its
 /// events repeated (HepMC events renumbered 1, 2, ...), its footer.
 fn build_input(source: &Path, format: Format, size: u64, out: &Path) -> Result<BenchInput> {
@@ -327,10 +334,7 @@ fn build_input(source: &Path, format: Format, size: u64, out: &Path) -> Result<B
         source.canonicalize()?.display(),
         meta.len()
     );
-    let stamp = out.with_extension(format!(
-        "{}.stamp",
-        out.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
+    let stamp = stamp_of(out);
     if let (Ok(s), Ok(m)) = (std::fs::read_to_string(&stamp), std::fs::metadata(out)) {
         let mut lines = s.lines();
         if lines.next() == Some(key.as_str()) {
@@ -567,7 +571,7 @@ fn gzip_input(input: &BenchInput, out: &Path) -> Result<PathBuf> {
         input.path.display(),
         meta.len()
     );
-    let stamp = out.with_extension("gz.stamp");
+    let stamp = stamp_of(out);
     if out.exists() && std::fs::read_to_string(&stamp).is_ok_and(|s| s == key) {
         return Ok(out.into());
     }
