@@ -788,6 +788,13 @@ impl<'a> Cursor<'a> {
 
     #[inline]
     fn int(&mut self, what: &'static str) -> Result<i64, Fail> {
+        self.int_from(what).map(|(v, _)| v)
+    }
+
+    /// The next integer and where its token starts (for the caller's own
+    /// range check, which names the token as this one does).
+    #[inline]
+    fn int_from(&mut self, what: &'static str) -> Result<(i64, usize), Fail> {
         self.skip();
         let start = self.i;
         let s = self.s;
@@ -833,14 +840,12 @@ impl<'a> Cursor<'a> {
             });
         }
         self.i = j;
-        Ok(if neg { -v } else { v })
+        Ok((if neg { -v } else { v }, start))
     }
 
     #[inline]
     fn i32(&mut self, what: &'static str) -> Result<i32, Fail> {
-        self.skip();
-        let start = self.i;
-        let v = self.int(what)?;
+        let (v, start) = self.int_from(what)?;
         i32::try_from(v).map_err(|_| Fail::Bad {
             what,
             nature: "a 32-bit integer",
