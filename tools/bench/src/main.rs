@@ -197,6 +197,63 @@ fn cat_time(path: &Path, repeats: usize) -> Result<Timing> {
     child_time(&["cat"], path, repeats)
 }
 
+/// The share of `path`'s pages in the page cache, as mincore(2) reports it on
+/// a mapping that is never touched (so that asking does not load them).
+///
+/// The timings assume a warm page cache, and this machine does not keep one
+/// by itself: a DAMON pageout scheme reclaims file pages left unread for
+/// about a minute, and a read that finds them gone pays the disk in CPU time
+/// too (0.13 s of system time instead of 0.04 s for 192 MB of HepMC2 with a
+/// twentieth of it evicted). Printed after the warm-up and after the rounds.
+fn resident_share(path: &Path) -> Result<f64> {
+    use std::os::fd::AsRawFd;
+    let file = File::open(path)?;
+    let len = file.metadata()?.len() as usize;
+    if len == 0 {
+        return Ok(1.0);
+    }
+    // SAFETY: sysconf has no memory effects.
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) }.max(1) as usize;
+    let pages = len.div_ceil(page);
+    // SAFETY: a fresh read-only shared mapping of an open file; it is only
+    // passed to mincore and munmap, never read through.
+    let addr = unsafe {
+        libc::mmap(
+            std::ptr::null_mut(),
+            len,
+            libc::PROT_READ,
+            libc::MAP_SHARED,
+            file.as_raw_fd(),
+            0,
+        )
+    };
+    ensure!(addr != libc::MAP_FAILED, "mmap {}", path.display());
+    let mut vec = vec![0u8; pages];
+    // SAFETY: `vec` has one byte per page of the mapping, as mincore writes.
+    let rc = unsafe { libc::mincore(addr, len, vec.as_mut_ptr()) };
+    // SAFETY: the mapping made above, of `len` bytes.
+    unsafe { libc::munmap(addr, len) };
+    ensure!(rc == 0, "mincore {}", path.display());
+    Ok(vec.iter().filter(|&&b| b & 1 == 1).count() as f64 / pages as f64)
+}
+
+/// A line saying how much of `path` is in the page cache at `when`.
+fn print_residency(path: &Path, when: &str) {
+    match resident_share(path) {
+        Ok(r) => eprintln!(
+            "page cache {when}: {:.1}% of {} resident{}",
+            100.0 * r,
+            path.display(),
+            if r < 0.999 {
+                " (some reads went to the disk: the times may be high)"
+            } else {
+                ""
+            }
+        ),
+        Err(e) => eprintln!("page cache {when}: not known ({e:#})"),
+    }
+}
+
 // ---------------------------------------------------------------- inputs
 
 /// A benchmark input: its path, size and event count.
@@ -1281,6 +1338,7 @@ fn run() -> Result<()> {
         match o.profile.as_deref() {
             None => {}
             Some("read") => {
+                cat_time(path, 1)?;
                 let (t, c) = best_of(repeats, || ours_read(path))?;
                 eprintln!("{task}: {c:?} cpu {:.3} s wall {:.3} s", t.cpu, t.wall);
                 continue;
@@ -1303,6 +1361,7 @@ fn run() -> Result<()> {
 
         // reading: warm the page cache, then cat, ours, the crates, Python
         cat_time(path, 1)?;
+        print_residency(path, "after the warm-up");
         let t = cat_time(path, repeats)?;
         rep.add(&task, CAT, 0, input.bytes, t);
         // ours and the crate in turns (see best_of_rounds)
@@ -1330,6 +1389,7 @@ fn run() -> Result<()> {
             tools.push(&mut crate_f);
         }
         let mut timed = best_of_rounds(repeats, &mut tools)?;
+        print_residency(path, "after the rounds");
         let crate_timed = if has_crate { timed.pop() } else { None };
         // the two conversion rows: every number of the input's bytes converted
         for (row, what) in [
@@ -1741,4 +1801,35 @@ fn print_table(rep: &Report, o: &Opts) {
         }
     }
     println!("- read hepmc3: no Rust crate reads HepMC3 Asciiv3 (the hepmc2 crate reads IO_GenEvent only): pyhepmc is the baseline.");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::fd::AsRawFd;
+
+    /// mincore's answer follows the page cache: none of a file once it is
+    /// dropped from the cache, all of it once it is read again.
+    #[test]
+    fn residency_follows_the_page_cache() {
+        let dir = std::env::temp_dir().join(format!("quirk-bench-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("resident.bin");
+        let data = vec![b'x'; 4 << 20];
+        {
+            let mut f = File::create(&path).unwrap();
+            f.write_all(&data).unwrap();
+            f.sync_all().unwrap();
+        }
+        let f = File::open(&path).unwrap();
+        // SAFETY: fadvise only changes the kernel's caching of an open file.
+        let rc = unsafe { libc::posix_fadvise(f.as_raw_fd(), 0, 0, libc::POSIX_FADV_DONTNEED) };
+        assert_eq!(rc, 0);
+        let dropped = resident_share(&path).unwrap();
+        assert!(dropped < 0.5, "{dropped} of a dropped file resident");
+        assert_eq!(std::fs::read(&path).unwrap().len(), data.len());
+        let read = resident_share(&path).unwrap();
+        assert!(read > 0.999, "{read} of a file just read resident");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
