@@ -48,6 +48,16 @@ def timed(cmds):
     return wall, cpu
 
 
+def warm(paths):
+    """Read the inputs once, untimed: this VM pages out file pages left unread
+    for about a minute (a DAMON pageout scheme), and a run that finds them
+    gone pays the disk."""
+    for path in paths:
+        with open(path, "rb") as f:
+            while f.read(1 << 20):
+                pass
+
+
 def repeated_lhe(src, dst, times):
     text = open(src).read()
     a = text.index("<event>")
@@ -75,6 +85,7 @@ def main():
             (
                 "quirk-merge 2000 events (E_frac 1, jets, HepMC2)",
                 [merge, prod2k, "--efrac", "1", "--jets", jets, "--recycle-jets", "-q", "-o", "/dev/null"],
+                [prod2k, jets],
             )
         )
     else:
@@ -92,13 +103,14 @@ def main():
             print(f"NOTICE: {path} missing (run tools/bench.sh first): {name} left out", file=sys.stderr)
             continue
         out = dst if dst.startswith("/dev/") else os.path.join(args.workdir, dst)
-        jobs.append((f"{name} ({os.path.getsize(path) / 1e6:.0f} MB)", [convert, path, out] + extra))
+        jobs.append((f"{name} ({os.path.getsize(path) / 1e6:.0f} MB)", [convert, path, out] + extra, [path]))
 
     print(f"\nThread scaling, {args.repeats} interleaved runs each (wall s, CPU s of all threads):\n")
     print("| job | 1 thread best | median | CPU | 2 threads best | median | CPU | speed-up best | median | two 1-thread runs at once (limit, medians) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     verdicts = []
-    for name, cmd in jobs:
+    for name, cmd, inputs in jobs:
+        warm(inputs)
         runs = {1: [], 2: [], "pair": []}
         for _ in range(args.repeats):
             runs[1].append(timed([cmd + ["--threads", "1"]]))
