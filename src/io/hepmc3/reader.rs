@@ -325,6 +325,10 @@ impl<R: BufRead> Reader<R> {
                 self.place_particle(event, fields)?;
                 continue;
             }
+            if self.vertex_in_place() {
+                self.links.lines += 1;
+                continue;
+            }
             if self.lines.next_line()?.is_none() {
                 at_end = true;
                 break;
@@ -496,6 +500,59 @@ impl<R: BufRead> Reader<R> {
         let fields = particle_fields(&mut c)?;
         c.skip_space();
         self.lines.take_found_line(c.i).then_some(fields)
+    }
+
+    /// The next line, when it is a `V` line of the usual form that would be
+    /// read without error (`V id status [p1,p2,...]`, optionally `@ x y z t`),
+    /// parsed where it stands in the line buffer and registered (the line then
+    /// taken): true. Anything else, well-formed or not, leaves everything as it
+    /// was (false): [`Reader::parse_vertex`] then reads it, and is the one that
+    /// says what is wrong with a line.
+    #[inline]
+    fn vertex_in_place(&mut self) -> bool {
+        let rest = self.lines.unread();
+        if rest.len() < 2 || rest[0] != b'V' || !is_space(rest[1]) {
+            return false;
+        }
+        let links = &mut self.links;
+        let start = links.incoming.len();
+        let mut c = Cursor { s: rest, i: 1 };
+        let parsed = vertex_fields(&mut c, links);
+        let taken = match parsed {
+            Some(fields) => {
+                c.skip_space();
+                let k = fields.k;
+                let fits = links.explicit_slot(k) == NONE
+                    && links.explicit.len() + links.implicit.len() < links.n_vertices
+                    && links.incoming[start..]
+                        .iter()
+                        .all(|&q| q >= 1 && q as usize <= links.n_particles);
+                (fits && self.lines.take_found_line(c.i)).then_some(fields)
+            }
+            None => None,
+        };
+        let links = &mut self.links;
+        let Some(fields) = taken else {
+            links.incoming.truncate(start);
+            return false;
+        };
+        links.body_started = true;
+        if links.incoming[start..]
+            .iter()
+            .any(|&q| q as usize > links.parent.len())
+        {
+            links.forward = true;
+        }
+        let slot = links.explicit.len() as u32;
+        links.explicit.push(ExplicitVertex {
+            k: fields.k as u32,
+            status: fields.status,
+            position: fields.position,
+            incoming: start..links.incoming.len(),
+            line: self.lines.line_number(),
+        });
+        links.set_explicit_slot(fields.k, slot);
+        true
     }
 
     /// Add the particle of a `P` line to the event, checking its id and parent.
@@ -1356,6 +1413,83 @@ fn particle_fields(c: &mut Cursor<'_>) -> Option<ParticleFields> {
     })
 }
 
+/// What a `V` line holds besides its incoming particles.
+struct VertexFields {
+    /// The id is `-k`.
+    k: usize,
+    status: i32,
+    position: FourVector,
+}
+
+/// The fields of a `V` line after the record letter by the fast path, the
+/// incoming particle ids pushed onto `links.incoming` (the caller takes them
+/// back when it refuses the line); `None` for any form but the usual one:
+/// a negative id within the E line's count, a status (absent in HepMC3 3.0),
+/// `[p1,p2,...]` of plain digits, then nothing or `@ x y z t`.
+#[inline]
+fn vertex_fields(c: &mut Cursor<'_>, links: &mut Links) -> Option<VertexFields> {
+    let id = c.int()?;
+    if id >= 0 || id.unsigned_abs() as usize > links.n_vertices {
+        return None;
+    }
+    c.skip_space();
+    let status = if c.s.get(c.i) == Some(&b'[') {
+        0
+    } else {
+        i32::try_from(c.int()?).ok()?
+    };
+    c.skip_space();
+    if c.s.get(c.i) != Some(&b'[') {
+        return None;
+    }
+    c.i += 1;
+    if c.s.get(c.i) == Some(&b']') {
+        c.i += 1;
+    } else {
+        loop {
+            let mut q: u64 = 0;
+            let first = c.i;
+            while let Some(d) =
+                c.s.get(c.i)
+                    .map(|b| b.wrapping_sub(b'0'))
+                    .filter(|&d| d < 10)
+            {
+                q = q * 10 + u64::from(d);
+                c.i += 1;
+                if c.i - first > 9 {
+                    return None; // beyond any particle count the E line may declare
+                }
+            }
+            if c.i == first {
+                return None;
+            }
+            links.incoming.push(q as u32);
+            match c.s.get(c.i) {
+                Some(b',') => c.i += 1,
+                Some(b']') => {
+                    c.i += 1;
+                    break;
+                }
+                _ => return None,
+            }
+        }
+    }
+    c.skip_space();
+    let position = match c.s.get(c.i) {
+        Some(b'@') if c.s.get(c.i + 1).is_some_and(|&b| is_space(b)) => {
+            c.i += 1;
+            FourVector::new(c.float()?, c.float()?, c.float()?, c.float()?)
+        }
+        None | Some(b'\n') => FourVector::ZERO,
+        _ => return None,
+    };
+    Some(VertexFields {
+        k: id.unsigned_abs() as usize,
+        status,
+        position,
+    })
+}
+
 /// Numbers read in place from a line: each must end at whitespace or the end.
 struct Cursor<'a> {
     s: &'a [u8],
@@ -1466,7 +1600,7 @@ fn optional_position(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::text::test_reads::{same_events_however_cut, shown, two_reads};
+    use crate::io::text::test_reads::{same_events_however_cut, shown, trickle, two_reads};
 
     const HEAD: &str = "HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\n";
 
@@ -1622,6 +1756,71 @@ mod tests {
             message(read_all(&text).unwrap_err()),
             "test:4 (event 1): expected pz (a number), found '1.5e'"
         );
+    }
+
+    /// V lines are parsed where they stand in the line buffer when they have
+    /// the usual form and would be read without error. Read in pieces of 1 and
+    /// 7 bytes, no line is whole in the buffer and the line-by-line parser
+    /// reads them all: both must give the same events, and the same errors.
+    #[test]
+    fn vertex_fast_path_agrees_with_the_strict_parser() {
+        let event = |vertices: usize, v: &str| {
+            format!(
+                "{HEAD}E 1 {vertices} 3\nP 1 0 2212 0 0 1 1 0.938 4\nP 2 0 2212 0 0 -1 1 0.938 4\n\
+                 {v}\nP 3 -1 25 0 0 0 2 125 1\n"
+            )
+        };
+        let in_pieces = |text: &str, step: usize| -> std::result::Result<Vec<String>, String> {
+            let mut r = Reader::new(trickle(text.as_bytes(), step), "test").map_err(message)?;
+            let mut out = Vec::new();
+            let mut e = Event::new();
+            while r.read_event(&mut e).map_err(message)? {
+                out.push(format!("{e:?}"));
+            }
+            Ok(out)
+        };
+        let whole = |text: &str| -> std::result::Result<Vec<String>, String> {
+            read_all(text)
+                .map(|evs| evs.iter().map(|e| format!("{e:?}")).collect())
+                .map_err(message)
+        };
+        for v in [
+            "V -1 0 [1,2]",
+            "V -1 0 [1,2] @ 0.5 -1e-3 2 3",
+            "V -1 0 [1,2] @ 0.0000000000000000e0 0 -2.5813202052974550e-18 1.8232947482055743e-17 ",
+            "V -1 -7 [2]\t",
+            "V -1 [1,2]",            // HepMC3 3.0: no status
+            "V -1 3 [1,2]@ 1 2 3 4", // `@` right after the list
+            "V -1 0 [ 1 , 2 ]",      // blanks in the list: the line-by-line parser only
+            "V -1 0 [+1,2]",         // a sign: the same
+            "V -1 0 []",
+        ] {
+            let text = event(1, v);
+            let expected = whole(&text);
+            assert!(expected.is_ok(), "{v}: {expected:?}");
+            for step in [1, 7] {
+                assert_eq!(
+                    in_pieces(&text, step),
+                    expected,
+                    "{v}, reads of {step} bytes"
+                );
+            }
+        }
+        let two = format!("{HEAD}E 1 2 3\nP 1 0 2212 0 0 1 1 0.938 4\nP 2 0 2212 0 0 -1 1 0.938 4\nV -1 0 [1]\nV -1 0 [2]\n");
+        for (text, error) in [
+            (event(1, "V -2 0 [1,2]"), "test:6 (event 1): vertex id -2 outside -1..-1 (the E line declares 1 vertices)"),
+            (event(1, "V -1 0 [1,4]"), "test:6 (event 1): incoming particle '4' is not a particle id 1..3"),
+            (event(1, "V -1 0 [1,2] @ 1 2 3"), "test:6 (event 1): missing field: expected position t"),
+            (event(1, "V -1 0 [1,2] x"), "test:6 (event 1): unexpected field 'x': expected '@ x y z t' or the end of the line"),
+            (event(1, "V -1 0 [0]"), "test:6 (event 1): incoming particle '0' is not a particle id 1..3"),
+            (event(0, "V -1 0 [1,2]"), "test:6 (event 1): vertex id -1 outside -1..-0 (the E line declares 0 vertices)"),
+            (two, "test:7 (event 1): vertex -1 is defined twice"),
+        ] {
+            assert_eq!(whole(&text), Err(error.to_string()));
+            for step in [1, 7] {
+                assert_eq!(in_pieces(&text, step), Err(error.to_string()), "reads of {step} bytes");
+            }
+        }
     }
 
     #[test]
