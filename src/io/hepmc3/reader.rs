@@ -757,6 +757,7 @@ impl<R: BufRead> Reader<R> {
             name: name_start..value_start,
             value: value_start..links.attr_text.len(),
             line: self.lines.line_number(),
+            flow: flow_index(name),
         });
         Ok(true)
     }
@@ -816,6 +817,8 @@ struct RawAttribute {
     name: Range<usize>,
     value: Range<usize>,
     line: u64,
+    /// `flowN`: N, found once when the line is read.
+    flow: Option<i32>,
 }
 
 /// The links of one event as read, resolved when the event is complete.
@@ -855,6 +858,8 @@ struct Links {
     seen: Vec<u8>,
     /// Scratch of `attributes`: each attribute's target, and whether it was understood.
     targets: Vec<(AttributeTarget, bool)>,
+    /// Scratch of `attributes`: the order in which they are resolved.
+    order: Vec<usize>,
 }
 
 /// Bits of [`Links::seen`] and of the event-level mask: which understood attributes were set.
@@ -1131,16 +1136,14 @@ impl Links {
         // Event attributes and flows (which may repeat: each is kept) in file order, then
         // the other particle and vertex attributes backwards.
         let n = self.attrs.len();
-        let forward = |i: usize| {
-            self.targets[i].0 == AttributeTarget::Event
-                || is_flow(&self.attr_text[self.attrs[i].name.clone()])
-        };
-        let order: Vec<usize> = (0..n)
-            .filter(|&i| forward(i))
-            .chain((0..n).rev().filter(|&i| !forward(i)))
-            .collect();
+        let forward =
+            |i: usize| self.targets[i].0 == AttributeTarget::Event || self.attrs[i].flow.is_some();
+        let mut order = std::mem::take(&mut self.order);
+        order.clear();
+        order.extend((0..n).filter(|&i| forward(i)));
+        order.extend((0..n).rev().filter(|&i| !forward(i)));
         let mut event_seen: u16 = 0;
-        for i in order {
+        for &i in &order {
             let a = &self.attrs[i];
             let name = &self.attr_text[a.name.clone()];
             let raw = &self.attr_text[a.value.clone()];
@@ -1159,6 +1162,7 @@ impl Links {
                     &mut event.particles[p.index()],
                     &mut self.seen[p.index()],
                     name,
+                    a.flow,
                     value,
                 ),
                 AttributeTarget::Vertex(v) => vertex_attribute(
@@ -1178,6 +1182,7 @@ impl Links {
                 });
             }
         }
+        self.order = order;
         Ok(())
     }
 }
@@ -1228,13 +1233,23 @@ fn event_attribute(event: &mut Event, seen_mask: &mut u16, name: &[u8], value: &
 }
 
 /// A particle colour-flow attribute (`flow1`, `flow2`, ..).
-fn is_flow(name: &[u8]) -> bool {
-    name.strip_prefix(b"flow").and_then(parse_i32).is_some()
+/// N of an attribute named `flowN`.
+fn flow_index(name: &[u8]) -> Option<i32> {
+    name.strip_prefix(b"flow").and_then(parse_i32)
 }
 
-fn particle_attribute(p: &mut Particle, seen_bits: &mut u8, name: &[u8], value: &[u8]) -> bool {
-    if let Some(index) = name.strip_prefix(b"flow").and_then(parse_i32) {
-        return match single(value, parse_i32) {
+/// Set an understood particle attribute (`flow`: the N of a `flowN` name); false when it is
+/// not one (or does not parse).
+fn particle_attribute(
+    p: &mut Particle,
+    seen_bits: &mut u8,
+    name: &[u8],
+    flow: Option<i32>,
+    value: &[u8],
+) -> bool {
+    if let Some(index) = flow {
+        // (a bare integer, as written: then `single` would find the same)
+        return match parse_i32(value).or_else(|| single(value, parse_i32)) {
             Some(v) => {
                 p.flows.push((index, v));
                 true
