@@ -1821,6 +1821,7 @@ mod tests {
                 );
             }
         }
+        let shared = format!("{HEAD}E 1 2 3\nP 1 0 2212 0 0 1 1 0.938 4\nP 2 0 2212 0 0 -1 1 0.938 4\nV -1 0 [1,2]\nV -2 0 [1]\nP 3 -1 25 0 0 0 2 125 1\n");
         let two = format!("{HEAD}E 1 2 3\nP 1 0 2212 0 0 1 1 0.938 4\nP 2 0 2212 0 0 -1 1 0.938 4\nV -1 0 [1]\nV -1 0 [2]\n");
         for (text, error) in [
             (event(1, "V -2 0 [1,2]"), "test:6 (event 1): vertex id -2 outside -1..-1 (the E line declares 1 vertices)"),
@@ -1830,6 +1831,11 @@ mod tests {
             (event(1, "V -1 0 [0]"), "test:6 (event 1): incoming particle '0' is not a particle id 1..3"),
             (event(0, "V -1 0 [1,2]"), "test:6 (event 1): vertex id -1 outside -1..-0 (the E line declares 0 vertices)"),
             (two, "test:7 (event 1): vertex -1 is defined twice"),
+            // found when the event is complete, at the line the V line was read from
+            (
+                shared,
+                "test:7 (event 1): particle 1 is an incoming particle of vertex -1 and of vertex -2",
+            ),
         ] {
             assert_eq!(whole(&text), Err(error.to_string()));
             for step in [1, 7] {
