@@ -523,7 +523,7 @@ impl<R: BufRead> Reader<R> {
                 c.skip_space();
                 let k = fields.k;
                 let fits = links.explicit_slot(k) == NONE
-                    && links.explicit.len() + links.implicit.len() < links.n_vertices
+                    && links.vertex_room().is_none()
                     && links.incoming[start..]
                         .iter()
                         .all(|&q| q >= 1 && q as usize <= links.n_particles);
@@ -531,27 +531,14 @@ impl<R: BufRead> Reader<R> {
             }
             None => None,
         };
-        let links = &mut self.links;
         let Some(fields) = taken else {
-            links.incoming.truncate(start);
+            self.links.incoming.truncate(start);
             return false;
         };
-        links.body_started = true;
-        if links.incoming[start..]
-            .iter()
-            .any(|&q| q as usize > links.parent.len())
-        {
-            links.forward = true;
-        }
-        let slot = links.explicit.len() as u32;
-        links.explicit.push(ExplicitVertex {
-            k: fields.k as u32,
-            status: fields.status,
-            position: fields.position,
-            incoming: start..links.incoming.len(),
-            line: self.lines.line_number(),
-        });
-        links.set_explicit_slot(fields.k, slot);
+        self.links.body_started = true;
+        let line = self.lines.line_number();
+        self.links
+            .add_explicit(fields.k, fields.status, fields.position, start, line);
         true
     }
 
@@ -709,23 +696,12 @@ impl<R: BufRead> Reader<R> {
                         )))
                     }
                 };
-                if q > links.parent.len() {
-                    links.forward = true;
-                }
                 links.incoming.push(q as u32);
             }
         }
         let mut after = LineFields::new(&rest[close + 1..], &err);
         let position = optional_position(&mut after, &err)?.unwrap_or(FourVector::ZERO);
-        let slot = links.explicit.len() as u32;
-        links.explicit.push(ExplicitVertex {
-            k: k as u32,
-            status,
-            position,
-            incoming: start..links.incoming.len(),
-            line: pos.line,
-        });
-        links.set_explicit_slot(k, slot);
+        links.add_explicit(k, status, position, start, pos.line);
         Ok(())
     }
 
@@ -910,6 +886,34 @@ impl Links {
             return self.sparse.get(&(k as u32)).copied().unwrap_or(NONE);
         }
         d
+    }
+
+    /// Register vertex `-k` of a `V` line read at `line`, whose incoming
+    /// particles are `incoming[start..]`; a particle listed before its `P`
+    /// line makes the cycle check needed.
+    fn add_explicit(
+        &mut self,
+        k: usize,
+        status: i32,
+        position: FourVector,
+        start: usize,
+        line: u64,
+    ) {
+        if self.incoming[start..]
+            .iter()
+            .any(|&q| q as usize > self.parent.len())
+        {
+            self.forward = true;
+        }
+        let slot = self.explicit.len() as u32;
+        self.explicit.push(ExplicitVertex {
+            k: k as u32,
+            status,
+            position,
+            incoming: start..self.incoming.len(),
+            line,
+        });
+        self.set_explicit_slot(k, slot);
     }
 
     fn set_explicit_slot(&mut self, k: usize, slot: u32) {
@@ -1232,8 +1236,7 @@ fn event_attribute(event: &mut Event, seen_mask: &mut u16, name: &[u8], value: &
     ok
 }
 
-/// A particle colour-flow attribute (`flow1`, `flow2`, ..).
-/// N of an attribute named `flowN`.
+/// N of a particle colour-flow attribute `flowN` (`flow1`, `flow2`, ..).
 fn flow_index(name: &[u8]) -> Option<i32> {
     name.strip_prefix(b"flow").and_then(parse_i32)
 }
