@@ -6,8 +6,10 @@ machine's speed hits both alike; prints a markdown table of wall and CPU time
 (>= 1.8x on 2 cores), by the best and by the median run.
 
 Beside it, the machine's own limit for the same work: two --threads 1 runs
-started together. On 2 idle cores they take as long as one; when they take
-longer, the machine (not the pipeline) is the bound.
+started together, timed in the same rounds as the job. On 2 idle cores they
+take as long as one; when they take longer, the machine (not the pipeline) is
+the bound. The last column is the speed-up as a share of that limit, round by
+round (the median over the rounds).
 
     tools/bench_threads.py [--repeats N] [--workdir DIR] [--bin DIR]
 
@@ -106,38 +108,50 @@ def main():
         jobs.append((f"{name} ({os.path.getsize(path) / 1e6:.0f} MB)", [convert, path, out] + extra, [path]))
 
     print(f"\nThread scaling, {args.repeats} interleaved runs each (wall s, CPU s of all threads):\n")
-    print("| job | 1 thread best | median | CPU | 2 threads best | median | CPU | speed-up best | median | two 1-thread runs at once (limit, medians) |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("| job | 1 thread best | median | CPU | 2 threads best | median | CPU | speed-up best | median | two 1-thread runs at once (limit, medians) | CPU of each | speed-up / limit (median of the rounds) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     verdicts = []
     for name, cmd, inputs in jobs:
         warm(inputs)
         runs = {1: [], 2: [], "pair": []}
-        for _ in range(args.repeats):
-            runs[1].append(timed([cmd + ["--threads", "1"]]))
-            runs[2].append(timed([cmd + ["--threads", "2"]]))
-        # the machine's limit: two independent single-thread runs together
-        for _ in range(3):
-            runs["pair"].append(timed([cmd + ["--threads", "1"], cmd + ["--threads", "1"]]))
+        one, two = cmd + ["--threads", "1"], cmd + ["--threads", "2"]
+        # Each round: one thread, two threads, and the machine's limit (two
+        # independent single-thread runs together), in a rotating order. The
+        # speed of this VM's two cores changes from minute to minute (they are
+        # not always two whole cores of the host), so the limit is measured in
+        # the same rounds as the job, not after it.
+        steps = [(1, [one]), (2, [two]), ("pair", [one, one])]
+        for r in range(args.repeats):
+            for key, cmds in steps[r % 3:] + steps[: r % 3]:
+                runs[key].append(timed(cmds))
         w1 = [w for w, _ in runs[1]]
         w2 = [w for w, _ in runs[2]]
+        wp = [w for w, _ in runs["pair"]]
         c1 = statistics.median(c for _, c in runs[1])
         c2 = statistics.median(c for _, c in runs[2])
+        # CPU per run when two run at once: what sharing the machine costs by itself
+        cp = statistics.median(c for _, c in runs["pair"]) / 2
         best = min(w1) / min(w2)
         med = statistics.median(w1) / statistics.median(w2)
         # two runs' work in the time of the pair, against one run's work in the median single run
-        limit = 2 * statistics.median(w1) / statistics.median(w for w, _ in runs["pair"])
+        limit = 2 * statistics.median(w1) / statistics.median(wp)
+        # per round: the speed-up as a share of what the machine gave in that round
+        share = statistics.median((a / b) / (2 * a / p) for a, b, p in zip(w1, w2, wp))
         print(
             f"| {name} | {min(w1):.3f} | {statistics.median(w1):.3f} | {c1:.2f} | {min(w2):.3f} | "
-            f"{statistics.median(w2):.3f} | {c2:.2f} | {best:.2f}x | {med:.2f}x | {limit:.2f}x |"
+            f"{statistics.median(w2):.3f} | {c2:.2f} | {best:.2f}x | {med:.2f}x | {limit:.2f}x | {cp:.2f} | {100 * share:.0f}% |"
         )
-        verdicts.append((name, best, med, limit))
+        verdicts.append((name, best, med, limit, share))
     print("\nTargets (issue 5): --threads 2 at least 1.8x faster than --threads 1:")
-    for name, best, med, limit in verdicts:
+    for name, best, med, limit, share in verdicts:
         ok = "PASS" if med >= TARGET else "MISS"
         if med < TARGET and limit < TARGET and med >= 0.95 * limit:
             # two independent processes do no better: the cores, not the pipeline
             ok += f" (bound by the machine: two independent 1-thread runs reach {limit:.2f}x here)"
-        print(f"- {name}: {med:.2f}x by the medians, {best:.2f}x by the best runs (machine limit {limit:.2f}x): {ok}")
+        print(
+            f"- {name}: {med:.2f}x by the medians, {best:.2f}x by the best runs (machine limit {limit:.2f}x, "
+            f"{100 * share:.0f}% of it per round): {ok}"
+        )
 
 
 if __name__ == "__main__":
