@@ -156,3 +156,5 @@ same "convert lhe -> hepmc2" "$rel/quirk-convert" "$q/bench.lhe" "$q/par2.hepmc2
 same "merge lhe + jets -> hepmc2" "$rel/quirk-merge" fixtures/quirk_pairs_m1000.lhe --jets fixtures/scalar_m2000_gg.hepmc2.gz \
   --recycle-jets --efrac 0.6 -n 64 -q -o "$q/par_merge.hepmc2"
 echo "bench --quick: parallel paths: $par_checks checks, --threads 2 byte-identical to --threads 1"
+# the thread-scaling script of the full run, once on the quick inputs (it must run; no timings judged)
+python3 tools/bench_threads.py --smoke --workdir "$q"

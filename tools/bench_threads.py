@@ -11,7 +11,10 @@ take as long as one; when they take longer, the machine (not the pipeline) is
 the bound. The last column is the speed-up as a share of that limit, round by
 round (the median over the rounds).
 
-    tools/bench_threads.py [--repeats N] [--workdir DIR] [--bin DIR]
+    tools/bench_threads.py [--repeats N] [--workdir DIR] [--bin DIR] [--smoke]
+
+--smoke (run by `tools/bench.sh --quick` in CI): one round of every job on the
+small inputs, to check that the script and every job run; no timing is judged.
 
 Inputs: the fixtures (quirk_pairs_m1000.lhe repeated to 2000 events, the jets
 file recycled) and the HepMC2/LHE inputs of tools/bench.sh in the workdir
@@ -73,7 +76,14 @@ def main():
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--workdir", default="target/bench")
     ap.add_argument("--bin", default="target/release")
+    ap.add_argument(
+        "--smoke",
+        action="store_true",
+        help="CI: one round, quirk-merge on 64 events; checks that every job runs, judges no timing",
+    )
     args = ap.parse_args()
+    if args.smoke:
+        args.repeats = 1
     os.makedirs(args.workdir, exist_ok=True)
     merge = os.path.join(args.bin, "quirk-merge")
     convert = os.path.join(args.bin, "quirk-convert")
@@ -85,8 +95,9 @@ def main():
         repeated_lhe(prod, prod2k, 2)
         jobs.append(
             (
-                "quirk-merge 2000 events (E_frac 1, jets, HepMC2)",
-                [merge, prod2k, "--efrac", "1", "--jets", jets, "--recycle-jets", "-q", "-o", "/dev/null"],
+                f"quirk-merge {64 if args.smoke else 2000} events (E_frac 1, jets, HepMC2)",
+                [merge, prod2k, "--efrac", "1", "--jets", jets, "--recycle-jets", "-q", "-o", "/dev/null"]
+                + (["-n", "64"] if args.smoke else []),
                 [prod2k, jets],
             )
         )
@@ -142,6 +153,9 @@ def main():
             f"{statistics.median(w2):.3f} | {c2:.2f} | {best:.2f}x | {med:.2f}x | {limit:.2f}x | {cp:.2f} | {100 * share:.0f}% |"
         )
         verdicts.append((name, best, med, limit, share))
+    if args.smoke:
+        print(f"\nbench_threads --smoke: {len(verdicts)} jobs ran with --threads 1, 2 and two at once (timings not judged)")
+        return
     print("\nTargets (issue 5): --threads 2 at least 1.8x faster than --threads 1:")
     for name, best, med, limit, share in verdicts:
         ok = "PASS" if med >= TARGET else "MISS"
