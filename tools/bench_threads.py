@@ -9,7 +9,9 @@ Beside it, the machine's own limit for the same work: two --threads 1 runs
 started together, timed in the same rounds as the job. On 2 idle cores they
 take as long as one; when they take longer, the machine (not the pipeline) is
 the bound. The last column is the speed-up as a share of that limit, round by
-round (the median over the rounds).
+round (the median over the rounds): the one-thread time cancels, so it is the
+work per second of the two-thread run against that of the two independent
+runs, pair time / (2 x two-thread time).
 
     tools/bench_threads.py [--repeats N] [--workdir DIR] [--bin DIR] [--smoke]
 
