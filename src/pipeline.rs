@@ -418,7 +418,7 @@ pub(crate) mod ordered {
     use std::collections::BTreeMap;
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::mpsc::{sync_channel, Receiver, TrySendError};
-    use std::sync::{Arc, Mutex};
+    use std::sync::{Arc, Condvar, Mutex};
 
     // Events per batch; with the queue bound below it caps the bytes in flight
     // (merged events are a few hundred kB each).
@@ -431,6 +431,17 @@ pub(crate) mod ordered {
     /// room for this many particles (~9 MB).
     const EVENTS_KEPT: usize = 4 * BATCH_MAX;
     const PARTICLES_KEPT: usize = 1 << 16;
+
+    /// How far the reading thread may run ahead of the output: batch `seq` is
+    /// handed out only once every batch before `seq - window` is written.
+    /// Without this bound, one slow batch (a huge event) let the reading
+    /// thread process the batches after it itself, and each finished batch
+    /// waited in memory for its turn: a 245 MB file with one 44 MB event took
+    /// 304 MB on two threads against 105 MB on one. With it, what waits is at
+    /// most this many batches (each about 1 MiB of input, or 4 merged events).
+    fn window(threads: usize) -> u64 {
+        2 * threads as u64 + 4
+    }
 
     /// Where and how the pipeline writes.
     pub(crate) struct OutputSpec<'a> {
@@ -626,6 +637,10 @@ pub(crate) mod ordered {
         /// Set by the first error: nobody takes new work.
         stop: AtomicBool,
         events: Mutex<EventPool>,
+        /// Signalled when batches were written while the reading thread waits
+        /// for the window ([`Shared::wait_window`]).
+        written: Condvar,
+        window_waiting: AtomicBool,
         state: std::marker::PhantomData<fn(&mut S)>,
     }
 
@@ -692,6 +707,43 @@ pub(crate) mod ordered {
             self.stop.store(true, Ordering::Relaxed);
             if let Ok(mut c) = self.commit.lock() {
                 c.error.get_or_insert(e);
+            }
+            self.written.notify_all();
+        }
+
+        /// The reading thread, before it hands out batch `seq`: wait until it
+        /// is within the [`window`] of the output, running queued batches
+        /// (earlier ones) meanwhile rather than sleeping.
+        fn wait_window(
+            &self,
+            seq: u64,
+            queue: &Mutex<Receiver<Batch<C>>>,
+            local: &mut Local<S, C::Local>,
+        ) {
+            let window = window(self.spec.threads);
+            let within = |c: &Commit<R, A, C>| seq < c.next + window || c.error.is_some();
+            loop {
+                match self.commit.lock() {
+                    Ok(c) if !self.stopped() && !within(&c) => {}
+                    _ => return,
+                }
+                // (a worker waiting for work holds the queue's lock, but then it is empty)
+                let queued = queue.try_lock().ok().and_then(|q| q.try_recv().ok());
+                if let Some(batch) = queued {
+                    self.run_batch(local, batch);
+                    continue;
+                }
+                self.window_waiting.store(true, Ordering::SeqCst);
+                if let Ok(c) = self.commit.lock() {
+                    if !self.stopped() && !within(&c) {
+                        // (the timeout only guards the loop's other exits: a stop
+                        // without an error)
+                        let _ = self
+                            .written
+                            .wait_timeout(c, std::time::Duration::from_millis(1));
+                    }
+                }
+                self.window_waiting.store(false, Ordering::SeqCst);
             }
         }
 
@@ -803,14 +855,19 @@ pub(crate) mod ordered {
                 return;
             }
             c.pending.insert(done.seq, done);
+            let before = c.next;
             while let Some(d) = c.pending.remove(&c.next) {
                 c.next += 1;
                 if let Err(e) = self.write_one(c, d, local) {
                     c.error = Some(e);
                     c.pending.clear();
                     self.stop.store(true, Ordering::Relaxed);
+                    self.written.notify_all();
                     return;
                 }
+            }
+            if c.next != before && self.window_waiting.load(Ordering::SeqCst) {
+                self.written.notify_all();
             }
         }
 
@@ -975,6 +1032,8 @@ pub(crate) mod ordered {
             header_done: AtomicBool::new(false),
             stop: AtomicBool::new(false),
             events: Mutex::new(EventPool::default()),
+            written: Condvar::new(),
+            window_waiting: AtomicBool::new(false),
             state: std::marker::PhantomData,
         };
         let mut last_run: Option<Arc<RunInfo>> = None;
@@ -1014,6 +1073,7 @@ pub(crate) mod ordered {
                         // batch after it with it
                         return shared.run_batch(local, batch);
                     }
+                    shared.wait_window(batch.seq, &queue, local);
                     match work_tx.try_send(batch) {
                         Ok(()) => {}
                         // queue full (or no worker left): this thread's turn
@@ -1118,5 +1178,89 @@ pub(crate) mod ordered {
             };
             w.finish(&run)
         })
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use std::sync::atomic::AtomicU64;
+
+        /// One slow batch (the first: a huge event, say) must not let the
+        /// reading thread run ahead without bound while the batches it
+        /// finishes wait in memory: every item is processed at most
+        /// `window` batches ahead of the output.
+        #[test]
+        fn a_slow_batch_does_not_let_the_reading_thread_run_ahead() {
+            const ITEMS: u64 = 400;
+            let dir = std::env::temp_dir().join(format!("quirk-window-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            let path = dir.join("out.hepmc3");
+            let path_s = path.to_str().unwrap().to_string();
+            for threads in [2usize, 3] {
+                let spec = OutputSpec {
+                    path: &path_s,
+                    format: Format::HepMC3,
+                    write: WriteOptions::default(),
+                    threads,
+                    gzip: false,
+                    batch_particles: 0,
+                };
+                let run_info = Arc::new(RunInfo::default());
+                let mut next = 0u64;
+                let source = |mut ev: Event| -> Result<Option<Item>> {
+                    if next == ITEMS {
+                        return Ok(None);
+                    }
+                    ev.clear();
+                    ev.number = next as i64 + 1;
+                    next += 1;
+                    Ok(Some(Item {
+                        index: next - 1,
+                        event: ev,
+                        jets: None,
+                        run: Arc::clone(&run_info),
+                    }))
+                };
+                let written = AtomicU64::new(0);
+                let ahead = AtomicU64::new(0);
+                let process = |_: &mut (), item: &mut Item, out: &mut Event| -> Result<()> {
+                    if item.index == 0 {
+                        std::thread::sleep(std::time::Duration::from_millis(300));
+                    }
+                    let lead = item.index - written.load(Ordering::SeqCst).min(item.index);
+                    ahead.fetch_max(lead, Ordering::SeqCst);
+                    std::mem::swap(out, &mut item.event);
+                    Ok(())
+                };
+                let account = |_: Outcome<()>| -> Result<()> {
+                    written.fetch_add(1, Ordering::SeqCst);
+                    Ok(())
+                };
+                run(
+                    &spec,
+                    source,
+                    || Ok(()),
+                    process,
+                    |_| false,
+                    account,
+                    &Mutex::new(None),
+                )
+                .unwrap();
+                assert_eq!(written.load(Ordering::SeqCst), ITEMS, "threads {threads}");
+                let bound = (window(threads) + 1) * BATCH as u64;
+                let lead = ahead.load(Ordering::SeqCst);
+                assert!(
+                    lead <= bound,
+                    "threads {threads}: an item processed {lead} items ahead of the output (bound {bound})"
+                );
+                let text = std::fs::read_to_string(&path).unwrap();
+                assert_eq!(
+                    text.matches("\nE ").count() as u64,
+                    ITEMS,
+                    "threads {threads}"
+                );
+            }
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
     }
 }
