@@ -437,8 +437,10 @@ pub(crate) mod ordered {
     /// Without this bound, one slow batch (a huge event) let the reading
     /// thread process the batches after it itself, and each finished batch
     /// waited in memory for its turn: a 245 MB file with one 44 MB event took
-    /// 304 MB on two threads against 105 MB on one. With it, what waits is at
-    /// most this many batches (each about 1 MiB of input, or 4 merged events).
+    /// 229-304 MB on two threads (as the timing went) against 102 MB on one.
+    /// With it, 162 MB (the big piece's own output is kept whole until it is
+    /// written), and what waits besides is at most this many batches (each
+    /// about 1 MiB of input, or 4 merged events).
     fn window(threads: usize) -> u64 {
         2 * threads as u64 + 4
     }

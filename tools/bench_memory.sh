@@ -2,7 +2,11 @@
 # Peak resident memory (GNU time's "Maximum resident set size") of
 #  1. quirk-convert reading a >= 2 GB HepMC2 file (BIG: the bench input SMALL repeated) to
 #     /dev/null, with --threads 1 and 2, and SMALL itself for comparison; BIG gzipped (gzip -1);
-#  2. quirk-merge on a large production file (the quirk-pair LHE repeated) to /dev/null.
+#  2. quirk-merge on a large production file (the quirk-pair LHE repeated) to /dev/null;
+#  3. quirk-convert on SMALL with one huge event (400000 particles, 44 MB of text) as its
+#     second event, with --threads 1 and 2: the event alone is more than 64 MB in memory, so
+#     this row is not judged against the target; it shows that a slow piece does not let the
+#     reading thread pile up the pieces after it (the pipeline's window).
 # Target (issue 5): under 64 MB, independent of the input size. Prints a markdown table.
 # The big inputs are deleted at the end (--keep keeps them).
 #
@@ -42,8 +46,9 @@ bin=target/release
 big="$workdir/memory-big.hepmc2"
 prod="$workdir/memory-production.lhe"
 gen_jets="$workdir/memory-jets.hepmc2"
+huge="$workdir/memory-huge-event.hepmc2"
 cleanup() {
-  if [ "$keep" = 0 ]; then rm -f "$big" "$big.gz" "$prod" "$gen_jets"; fi
+  if [ "$keep" = 0 ]; then rm -f "$big" "$big.gz" "$prod" "$gen_jets" "$huge"; fi
 }
 trap cleanup EXIT
 
@@ -64,6 +69,7 @@ echo "building $big: $copies copies of the events of $small" >&2
 } > "$big"
 
 rows=()
+judge=1
 measure() { # label, input, events, command...
   local label=$1 input=$2 events=$3; shift 3
   local log="$workdir/memory-time.log"
@@ -74,6 +80,7 @@ measure() { # label, input, events, command...
   local size_mb=$(( $(stat -c %s "$input") / 1000000 ))
   local verdict=PASS
   if [ "$rss_kb" -ge 65536 ]; then verdict=MISS; fi
+  if [ "$judge" = 0 ]; then verdict="not judged (one huge event)"; fi
   rows+=("| \`$label\` | $size_mb | $events | $wall | $(( rss_kb / 1024 )) | $verdict |")
 }
 
@@ -164,6 +171,31 @@ measure "quirk-merge PROD.lhe --jets JETS --recycle-jets --efrac 0.6 -o /dev/nul
   "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 1 --quiet
 measure "quirk-merge PROD.lhe ... --threads 2" "$prod" "$(grep -c '<event' "$prod")" \
   "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 2 --quiet
+
+# ---- 3. one huge event among ordinary ones
+python3 - "$small" "$huge" <<'EOF'
+import random, sys
+src = open(sys.argv[1], "rb").read()
+start = src.index(b"\nE ") + 1
+second = src.index(b"\nE ", start) + 1
+n = 400000
+rng = random.Random(1)
+lines = [b"E 999999 1 100 0.1 0.0078 1 -1 1 0 0 0 1 1\n", b"U GEV MM\n",
+         b"V -1 0 0 0 0 0 0 %d 0\n" % n]
+for i in range(n):
+    lines.append(b"P %d 211 %.17g %.17g %.17g %.17g 0.13957 1 0 0 0 0\n" % (
+        10001 + i, rng.gauss(0, 1), rng.gauss(0, 1), rng.gauss(0, 5), rng.uniform(1, 10)))
+with open(sys.argv[2], "wb") as f:
+    f.write(src[:second])
+    f.write(b"".join(lines))
+    f.write(src[second:])
+EOF
+judge=0
+measure "quirk-convert HUGE-EVENT.hepmc2 /dev/null --to hepmc3 --threads 1" "$huge" "$((small_events + 1))" \
+  "$bin/quirk-convert" "$huge" /dev/null --to hepmc3 --threads 1 --quiet
+measure "quirk-convert HUGE-EVENT.hepmc2 /dev/null --to hepmc3 --threads 2" "$huge" "$((small_events + 1))" \
+  "$bin/quirk-convert" "$huge" /dev/null --to hepmc3 --threads 2 --quiet
+rm -f "$huge"
 
 echo
 echo "Peak resident memory ($(nproc) CPUs; target < 64 MB whatever the input size):"
