@@ -90,8 +90,11 @@ measure "quirk-convert SMALL.hepmc2 /dev/null --to hepmc3 --threads 1" "$small" 
   "$bin/quirk-convert" "$small" /dev/null --to hepmc3 --threads 1 --quiet
 measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc3 --threads 1" "$big" "$big_events" \
   "$bin/quirk-convert" "$big" /dev/null --to hepmc3 --threads 1 --quiet
-measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc2 --threads 2" "$big" "$big_events" \
-  "$bin/quirk-convert" "$big" /dev/null --to hepmc2 --threads 2 --quiet
+for t in 2 4 8; do
+  # the pipeline holds up to 2N + 4 batches and a state per thread: memory grows with N
+  measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc2 --threads $t" "$big" "$big_events" \
+    "$bin/quirk-convert" "$big" /dev/null --to hepmc2 --threads "$t" --quiet
+done
 # the same gzipped: the inflate's state is bounded too
 if command -v gzip >/dev/null; then
   echo "compressing $big (gzip -1)" >&2
