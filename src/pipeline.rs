@@ -433,7 +433,8 @@ pub(crate) mod ordered {
     const PARTICLES_KEPT: usize = 1 << 16;
 
     /// How far the reading thread may run ahead of the output: batch `seq` is
-    /// handed out only once every batch before `seq - window` is written.
+    /// handed out only once at most `window` batches, itself included, are not
+    /// yet written (every batch before `seq + 1 - window` is).
     /// Without this bound, one slow batch (a huge event) let the reading
     /// thread process the batches after it itself, and each finished batch
     /// waited in memory for its turn: a 245 MB file with one 44 MB event took

@@ -148,8 +148,9 @@ def main():
         med = statistics.median(w1) / statistics.median(w2)
         # two runs' work in the time of the pair, against one run's work in the median single run
         limit = 2 * statistics.median(w1) / statistics.median(wp)
-        # per round: the speed-up as a share of what the machine gave in that round
-        share = statistics.median((a / b) / (2 * a / p) for a, b, p in zip(w1, w2, wp))
+        # per round: the speed-up (w1 / w2) as a share of what the machine gave in that
+        # round (2 w1 / pair): w1 cancels
+        share = statistics.median(p / (2 * b) for b, p in zip(w2, wp))
         print(
             f"| {name} | {min(w1):.3f} | {statistics.median(w1):.3f} | {c1:.2f} | {min(w2):.3f} | "
             f"{statistics.median(w2):.3f} | {c2:.2f} | {best:.2f}x | {med:.2f}x | {limit:.2f}x | {cp:.2f} | {100 * share:.0f}% |"
