@@ -729,15 +729,15 @@ fn model_numbers() {
     assert!(masses
         .windows(2)
         .all(|m| br_jj(m[0], 10.0) < br_jj(m[1], 10.0)));
-    // multiplicity: 2.003 E_pi + 0.625
-    assert_eq!(pion_multiplicity(100.0).0, 200.925);
+    // multiplicity: 2.00673 E_pi + 0.62578 (the generator's, tests/radiation.rs)
+    assert!(close(pion_multiplicity(100.0).0, 201.29878, 1e-12));
     assert!(close(
         pion_multiplicity(20.0).1,
-        0.708 * 20f64.sqrt(),
+        0.7105 * 20f64.sqrt(),
         1e-15
     ));
     let p = ModelPoint::new(1500.0, 10.0, 450.0, 0.2);
-    assert!(close(p.e_pi, 90.0, 1e-15) && close(p.n_pions, 2.003 * 90.0 + 0.625, 1e-15));
+    assert!(close(p.e_pi, 90.0, 1e-15) && close(p.n_pions, 2.00673 * 90.0 + 0.62578, 1e-15));
 }
 
 // ---------------------------------------------------------------- the binary

@@ -1,5 +1,6 @@
 //! Physics checks of the pion radiation against `docs/physics.md`.
 
+use quirk_merge::observe::model::pion_multiplicity;
 use quirk_merge::pdg::{PI0_MASS, PI_PLUS_MASS};
 use quirk_merge::radiation::{
     decay_pi0, event_rng, Diquirk, Pi0Mode, Pion, RadiationConfig, RadiationError, Radiator,
@@ -352,6 +353,21 @@ fn multiplicity_matches_fill_until_spent() {
             "E_pi {e_pi}: <N> {mean}"
         );
         assert!((sd - sim_sd).abs() < 0.05 + 4.0 * sd / (2.0 * n).sqrt());
+    }
+    // `quirk-observe model` predicts what this generator gives (to 1e-4 of N, at budgets from
+    // a few GeV to the paper's ~600 GeV)
+    for e_pi in [2.0, 5.0, 20.0, 100.0, 300.0, 600.0] {
+        let (n, sigma) = pion_multiplicity(e_pi);
+        let predicted = e_pi / mu + e2 / (2.0 * mu * mu);
+        let predicted_sd = (var * e_pi / (mu * mu * mu)).sqrt();
+        assert!(
+            (n - predicted).abs() < 1e-4 * predicted,
+            "E_pi {e_pi}: model {n}, generator {predicted}"
+        );
+        assert!(
+            (sigma - predicted_sd).abs() < 1e-4 * predicted_sd,
+            "E_pi {e_pi}: model sigma {sigma}, generator {predicted_sd}"
+        );
     }
 }
 

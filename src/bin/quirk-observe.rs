@@ -711,7 +711,7 @@ fn model(c: ModelCmd) -> Result<()> {
             text.push_str(
                 "\nalpha_s: one loop from alpha_s(m_Z) = 0.118, n_f = 5 up to m_t = 172.69 GeV, 6 above; \
                  alpha_D: 1/alpha_D(mu) = (11/(2 pi)) ln(mu/Lambda'), both at mu = m.\n\
-                 glueballs closed (6 Lambda' > m): Br(jj) = 1. N_pions = 2.003 E_pi/GeV + 0.625, E_pi = E_frac E_kin.\n",
+                 glueballs closed (6 Lambda' > m): Br(jj) = 1. N_pions = 2.00673 E_pi/GeV + 0.62578, E_pi = E_frac E_kin.\n",
             );
             write_text("-", &text)
         }

@@ -11,9 +11,13 @@
 //! - Br(q'q'bar -> jj) = alpha_s(m)^2 / (alpha_s(m)^2 + alpha_D(m)^2), both at the
 //!   quirk mass m. Where 6 Lambda' > m annihilation into two glueballs is closed
 //!   and the branching ratio is taken as 1 (flagged).
-//! - Pion multiplicity of the fill-until-spent thermal emission at T = 150 MeV:
-//!   mean N = 2.003 E_pi/GeV + 0.625, sigma_N = 0.708 sqrt(E_pi/GeV), with E_pi =
-//!   E_frac E_kin; charged pions are 2/3 of them.
+//! - Pion multiplicity of the fill-until-spent thermal emission at T = 150 MeV, as
+//!   quirk-merge's generator gives it: mean N = 2.00673 E_pi/GeV + 0.62578,
+//!   sigma_N = 0.71050 sqrt(E_pi/GeV), with E_pi = E_frac E_kin; charged pions are 2/3
+//!   of them. These are the renewal-theory values for the 1/3-each mixture of pi+, pi-
+//!   and pi0 (<E> = 0.498323 GeV); physics.md's 2.003 E_pi + 0.625 and 0.708 take
+//!   <E> of the charged pion alone (0.2% fewer pions). `tests/radiation.rs` checks
+//!   these numbers against the generator's samplers.
 
 use std::f64::consts::PI;
 
@@ -107,7 +111,7 @@ pub fn pion_multiplicity(e_pi: f64) -> (f64, f64) {
     if e_pi <= 0.0 {
         return (0.0, 0.0);
     }
-    (2.003 * e_pi + 0.625, 0.708 * e_pi.sqrt())
+    (2.00673 * e_pi + 0.62578, 0.71050 * e_pi.sqrt())
 }
 
 /// One row of the model table.
