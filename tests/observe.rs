@@ -740,6 +740,31 @@ fn model_numbers() {
     assert!(close(p.e_pi, 90.0, 1e-15) && close(p.n_pions, 2.00673 * 90.0 + 0.62578, 1e-15));
 }
 
+/// quirk-observe reads every Delphes-like fixture as what it is, with all its
+/// events: the ROOT prompt line in front of a pasted Scan dump
+/// (`root [1] Delphes->Scan("Track.PT:..", "", "", 2)`, whose commas looked like
+/// a CSV header) once sent scan_default.txt to the table reader.
+#[test]
+fn every_delphes_fixture_is_recognised_by_quirk_observe() {
+    use quirk_merge::observe::source::{count_events, RecoFormat};
+    use quirk_merge::observe::{EventSource, SourceKind};
+    let dir = common::fixtures_dir().join("delphes");
+    for (name, format, events) in [
+        ("events.lhco", RecoFormat::Lhco, 5),
+        ("pgs.lhco", RecoFormat::Lhco, 2),
+        ("events.csv", RecoFormat::Table, 5),
+        ("events.tsv", RecoFormat::Table, 5),
+        ("events_scan.txt", RecoFormat::Scan, 5),
+        ("scan_default.txt", RecoFormat::Scan, 2),
+    ] {
+        let path = dir.join(name);
+        let path = path.to_str().unwrap();
+        let source = EventSource::open(path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(source.kind(), SourceKind::Reco(format), "{name}");
+        assert_eq!(count_events(path).unwrap(), events, "{name}");
+    }
+}
+
 // ---------------------------------------------------------------- the binary
 
 fn bin() -> Command {

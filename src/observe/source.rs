@@ -94,10 +94,12 @@ enum Inner {
     Observables(Box<ObservablesReader<Box<dyn BufRead + Send>>>),
 }
 
+/// The first line that says what the input is: not blank, not a `#`
+/// comment, not ROOT's prompt before a pasted Scan dump.
 fn first_line(head: &[u8]) -> &[u8] {
     head.split(|&b| b == b'\n')
         .map(|l| l.trim_ascii())
-        .find(|l| !l.is_empty() && !l.starts_with(b"#"))
+        .find(|l| !l.is_empty() && !l.starts_with(b"#") && !delphes::is_root_prompt(l))
         .unwrap_or(b"")
 }
 

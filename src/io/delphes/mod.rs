@@ -179,6 +179,12 @@ impl std::fmt::Display for RecoFormat {
     }
 }
 
+/// A line ROOT's prompt leaves around a `TTree::Scan` dump pasted from a
+/// session (`root [1] T->Scan(..)`, `Type <CR> to continue ..`), trimmed.
+pub fn is_root_prompt(t: &[u8]) -> bool {
+    t.starts_with(b"root [") || t.starts_with(b"Type <CR>")
+}
+
 /// Recognise a Delphes-like text format from the first bytes of a (decompressed) stream.
 ///
 /// Blank lines, `#` comments and echoed ROOT prompts (`root [0] ...`) are skipped; the
@@ -196,7 +202,7 @@ impl std::fmt::Display for RecoFormat {
 pub fn detect_reco(head: &[u8]) -> Option<RecoFormat> {
     for line in head.split(|&b| b == b'\n') {
         let t = line.trim_ascii();
-        if t.is_empty() || t.starts_with(b"root [") || t.starts_with(b"Type <CR>") {
+        if t.is_empty() || is_root_prompt(t) {
             continue;
         }
         if t.starts_with(b"*") {
