@@ -29,32 +29,12 @@ pub trait RecoRead {
     fn read_event(&mut self, event: &mut RecoEvent) -> Result<bool>;
 }
 
-/// Which Delphes-like text an input looks like.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RecoFormat {
-    /// LHC Olympics (root2lhco): jets and leptons, no tracks.
-    Lhco,
-    /// An object table (CSV/TSV with a header).
-    Table,
-    /// A ROOT `TTree::Scan` dump.
-    Scan,
-}
-
-impl RecoFormat {
-    /// True when the format can carry tracks (LHCO cannot).
-    pub fn has_tracks(self) -> bool {
-        !matches!(self, RecoFormat::Lhco)
-    }
-}
+/// Which Delphes-like text an input is (the readers' own enum).
+pub use crate::io::delphes::RecoFormat;
 
 /// Open the Delphes-text reader of `format` on an already opened input.
 fn open_reco(input: Input, format: RecoFormat) -> Result<Box<dyn RecoRead + Send>> {
-    let f = match format {
-        RecoFormat::Lhco => delphes::RecoFormat::Lhco,
-        RecoFormat::Table => delphes::RecoFormat::Table,
-        RecoFormat::Scan => delphes::RecoFormat::Scan,
-    };
-    Ok(Box::new(delphes::RecoReader::new(input, f)?))
+    Ok(Box::new(delphes::RecoReader::new(input, format)?))
 }
 
 impl RecoRead for delphes::RecoReader {

@@ -171,6 +171,11 @@ impl RecoFormat {
             RecoFormat::Scan => "scan",
         }
     }
+
+    /// True when the format can carry tracks (LHCO cannot).
+    pub fn has_tracks(self) -> bool {
+        !matches!(self, RecoFormat::Lhco)
+    }
 }
 
 impl std::fmt::Display for RecoFormat {
