@@ -855,6 +855,30 @@ fn malformed_numbers_name_file_line_and_field() {
     assert!(matches!(err, Error::Truncated { .. }), "{err}");
 }
 
+#[test]
+fn integer_fields_written_as_underflowing_floats_are_refused() {
+    // IDUP ISTUP MOTHUP1 MOTHUP2 ICOLUP1 ICOLUP2 of the second particle: `1e-400` is 0.0 as a
+    // value, but not an integer (as `1e-300` is not).
+    let names = ["IDUP", "ISTUP", "MOTHUP1", "MOTHUP2", "ICOLUP1", "ICOLUP2"];
+    for (k, name) in names.iter().enumerate() {
+        let mut fields = ["21", "-1", "0", "0", "502", "501"];
+        fields[k] = "1e-400";
+        let text = tiny(&format!(
+            "<event>\n 2 1 1 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n {} 0 0 -100 100 0 0 9\n</event>\n",
+            fields.join(" ")
+        ));
+        let mut reader = Reader::new(text.as_bytes(), "int.lhe").unwrap();
+        let err = reader.read_event(&mut Event::new()).unwrap_err();
+        assert!(matches!(err, Error::Parse { .. }), "{name}: {err}");
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "int.lhe:9 (event 1): particle 2: expected {name} (an integer), found '1e-400'"
+            )
+        );
+    }
+}
+
 /// Reading speed on ~50 MB of events held in memory: MadGraph pp -> jj (145 weights per event)
 /// and MadGraph Z + jets (particle lines, no weights).
 /// `cargo test --release --test lhe reading_speed -- --ignored --nocapture`

@@ -70,8 +70,9 @@
 //! **Numbers** are separated by spaces, tabs or any other control character, and read with
 //! Fortran leniency: `D` exponents (`1.0D+00`), exponents without a letter (`0.1-100`), glued
 //! numbers split at the sign that follows an exponent or a mantissa (`5.0E+01-1.0E+00-2.0E+00` is
-//! three numbers), `+1.0e+00`, `.5E+02`, `-.93E+03`, `9.`. Integer fields accept floats with an
-//! integral value (`21.0`, `0.0E+00`); `1.5` there is an error, and so is a field too many.
+//! three numbers), `+1.0e+00`, `.5E+02`, `-.93E+03`, `9.`. Integer fields accept floats whose digits
+//! make an integer (`21.0`, `0.0E+00`, `2.1E+01`); `1.5` there is an error, and so is `1e-400`
+//! (whose value underflows to 0) and a field too many.
 //!
 //! **Errors** name the file, line and event: an event with fewer particle lines than NUP
 //! ([`Error::Parse`] at its `</event>`), a file ending inside an event, a tag or the header
@@ -1681,9 +1682,10 @@ impl<'a> NumFields<'a> {
             self.pending = &tok[sign + digits..];
             return parse_i64(&tok[..sign + digits]).ok_or_else(err);
         }
-        // An integer written as a float: `21.0`, `0.0E+00`.
+        // An integer written as a float: `21.0`, `0.0E+00`. Whether it is one is
+        // decided on the digits, not on the value: `1e-400` underflows to 0.0.
         let (v, n) = lex_fortran(tok).ok_or_else(err)?;
-        if v.fract() != 0.0 || v.abs() > 9.007_199_254_740_992e15 {
+        if !integral_digits(&tok[..n]) || v.abs() > 9.007_199_254_740_992e15 {
             return Err(err());
         }
         self.keep_rest(tok, n, what)?;
@@ -1758,6 +1760,46 @@ fn lex_fortran(tok: &[u8]) -> Option<(f64, usize)> {
         n += exponent.len();
     }
     crate::io::decimal::parse(&buf[..n]).map(|v| (v, i))
+}
+
+/// True when the number `num` (as [`lex_fortran`] takes it: sign, mantissa,
+/// exponent with or without a letter) is an integer exactly, by its digits:
+/// `2.10E+01` is, `1.5`, `1e-400` and `0.99999999999999999999` are not
+/// (their values, 1.5, 0.0 and 1.0, would say otherwise for the last two).
+fn integral_digits(num: &[u8]) -> bool {
+    let body = num
+        .strip_prefix(b"+")
+        .or(num.strip_prefix(b"-"))
+        .unwrap_or(num);
+    let exp_at = body
+        .iter()
+        .position(|&b| matches!(b, b'e' | b'E' | b'd' | b'D' | b'+' | b'-'))
+        .unwrap_or(body.len());
+    let (mantissa, exp) = body.split_at(exp_at);
+    let exp = match exp.split_first() {
+        Some((b, rest)) if b.is_ascii_alphabetic() => rest,
+        _ => exp,
+    };
+    let (negative, exp_digits) = match exp.split_first() {
+        Some((b'-', d)) => (true, d),
+        Some((b'+', d)) => (false, d),
+        _ => (false, exp),
+    };
+    // saturating: beyond 10^9 the answer no longer changes
+    let mut e: i64 = 0;
+    for &d in exp_digits.iter().take_while(|b| b.is_ascii_digit()) {
+        e = (e * 10 + i64::from(d - b'0')).min(1 << 40);
+    }
+    if negative {
+        e = -e;
+    }
+    let int_len = mantissa.iter().take_while(|&&b| b != b'.').count() as i64;
+    let digits = mantissa.iter().filter(|&&b| b != b'.');
+    // the place value of the last nonzero digit, 10^(int_len - 1 - j + e), must be >= 1
+    match digits.enumerate().filter(|&(_, &d)| d != b'0').last() {
+        None => true,
+        Some((j, _)) => int_len - 1 - j as i64 + e >= 0,
+    }
 }
 
 /// `<wgt id='ID'> VALUE </wgt>` (or `id="ID"`) at the start of `r`, ID
@@ -1902,6 +1944,33 @@ mod tests {
         assert!(f.is_done());
         let mut f = NumFields::new(b"1.5");
         assert!(f.int("IDUP").unwrap_err().contains("IDUP"));
+        let mut f = NumFields::new(b"2.10E+01 -5.0D0 1.5+1 0.0E+00 1e3 .5E+01 -0.0");
+        for want in [21, -5, 15, 0, 1000, 5, 0] {
+            assert_eq!(f.int("x").unwrap(), want);
+        }
+    }
+
+    /// An integer field's float form is judged by its digits: `1e-400` is
+    /// 0.0 as a value (it underflows) but not an integer, like `1e-300`.
+    #[test]
+    fn integer_fields_that_underflow_are_not_integers() {
+        for tok in [
+            "1e-400",
+            "1e-300",
+            "-1.0E-400",
+            "0.1",
+            "1.00000000000000000001",
+            "5D-999",
+        ] {
+            let mut f = NumFields::new(tok.as_bytes());
+            let err = f.int("IDUP").unwrap_err();
+            assert_eq!(err, format!("expected IDUP (an integer), found '{tok}'"));
+        }
+        assert!(integral_digits(b"0.000E-400"));
+        assert!(integral_digits(b"1.5+1"));
+        assert!(integral_digits(b"-120.0e-1"));
+        assert!(!integral_digits(b"-121.0e-1"));
+        assert!(integral_digits(b"1e99999999999999999999"));
     }
 
     #[test]
