@@ -856,6 +856,99 @@ fn malformed_numbers_name_file_line_and_field() {
 }
 
 #[test]
+fn particle_and_process_lines_beyond_nup_and_nprup_are_errors() {
+    let p = [
+        " 21 -1 0 0 501 502 0 0 100 100 0 0 9\n",
+        " 21 -1 0 0 502 503 0 0 -100 100 0 0 9\n",
+        " 21 1 1 2 501 504 50 0 0 50 0 0 9\n",
+        " 21 1 1 2 504 503 -50 0 0 50 0 0 9\n",
+    ]
+    .concat();
+    // NUP = 3 and 0 with 4 particle lines; the 4th glued to </event>; a surplus line of 11
+    // fields (VTIMUP and SPINUP may be left out).
+    let glued = p.trim_end().to_string();
+    let short = format!(
+        "{} 21 1 1 2 0 0 1 2 3 4 0\n",
+        &p[..p.rfind(" 21 1").unwrap()]
+    );
+    for (nup, particles) in [(3, &p), (0, &p), (3, &glued), (3, &short)] {
+        let text = tiny(&format!(
+            "<event>\n {nup} 1 1 91 -1 -1\n{particles}</event>\n"
+        ));
+        let mut reader = Reader::new(text.as_bytes(), "nup.lhe").unwrap();
+        let err = reader.read_event(&mut Event::new()).unwrap_err();
+        assert!(matches!(err, Error::Parse { .. }), "{err}");
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "nup.lhe:{} (event 1): event 1 (from line 6) has more particle lines than NUP = {nup}",
+                8 + nup
+            )
+        );
+    }
+    // Blank lines before the surplus particle line.
+    let text = tiny(&format!(
+        "<event>\n 3 1 1 91 -1 -1\n{}\n  \n{}</event>\n",
+        &p[..p.rfind(" 21 1").unwrap()],
+        &p[p.rfind(" 21 1").unwrap()..]
+    ));
+    let err = Reader::new(text.as_bytes(), "nup.lhe")
+        .unwrap()
+        .read_event(&mut Event::new())
+        .unwrap_err();
+    assert!(
+        err.to_string().starts_with(
+            "nup.lhe:13 (event 1): event 1 (from line 6) has more particle lines than NUP = 3"
+        ),
+        "{err}"
+    );
+    // What may follow the particles is not mistaken for one more: comments, tags, free text,
+    // numbers that are no particle line, and particle-like lines after those.
+    for after in [
+        "#aMCatNLO 1 2 3 4 5 6 7 8 9 10 11 12 13\n",
+        "<mgrwt>\n</mgrwt>\n 21 1 1 2 0 0 1 2 3 4 0 0 9\n",
+        "some information 1 2 3\n",
+        " 1 2 3 4 5 6 7 8 9 10 11 12 13 14\n",
+        " 1 2 3 4 5 6.5 7 8 9 10 11 12 13\n",
+    ] {
+        let text = tiny(&format!("<event>\n 4 1 1 91 -1 -1\n{p}{after}</event>\n"));
+        let (_, events) = read_bytes(text.as_bytes(), "free.lhe").unwrap();
+        assert_eq!(events[0].particles.len(), 6, "{after}");
+        let x = events[0].lhe.as_deref().unwrap();
+        assert_eq!(
+            x.trailer.concat().len() + x.trailer.len(),
+            after.len(),
+            "{after}"
+        );
+    }
+
+    // <init>: a process line right after the NPRUP ones.
+    for (nprup, lines, at) in [(0, 1, 4), (1, 2, 5), (2, 3, 6)] {
+        let procs = " 1.5 0.1 1 1\n".repeat(lines);
+        let text = format!(
+            "<LesHouchesEvents version=\"3.0\">\n<init>\n 2212 2212 6500 6500 0 0 0 0 3 {nprup}\n{procs}</init>\n</LesHouchesEvents>\n"
+        );
+        let err = Reader::new(text.as_bytes(), "init.lhe").err().unwrap();
+        assert!(matches!(err, Error::Parse { .. }), "{err}");
+        assert_eq!(
+            err.to_string(),
+            format!("init.lhe:{at}: the <init> block has more process lines than NPRUP = {nprup}")
+        );
+    }
+    // ... also on the closing line; text and tags after them are init text.
+    let text = "<LesHouchesEvents>\n<init>\n 2212 2212 6500 6500 0 0 0 0 3 0\n\n 1.5 0.1 1 1 </init>\n</LesHouchesEvents>\n";
+    let err = Reader::new(text.as_bytes(), "init.lhe").err().unwrap();
+    assert!(
+        err.to_string()
+            .contains("init.lhe:5: the <init> block has more process lines than NPRUP = 0"),
+        "{err}"
+    );
+    let text = "<LesHouchesEvents>\n<init>\n 2212 2212 6500 6500 0 0 0 0 3 1\n 1.5 0.1 1 1\nJust some random garbage...\n 1.5 0.1 1 2\n</init>\n</LesHouchesEvents>\n";
+    let reader = Reader::new(text.as_bytes(), "init.lhe").unwrap();
+    assert_eq!(reader.run_info().processes.len(), 1);
+}
+
+#[test]
 fn integer_fields_written_as_underflowing_floats_are_refused() {
     // IDUP ISTUP MOTHUP1 MOTHUP2 ICOLUP1 ICOLUP2 of the second particle: `1e-400` is 0.0 as a
     // value, but not an integer (as `1e-300` is not).

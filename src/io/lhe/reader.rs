@@ -11,7 +11,8 @@
 //!   (lines joined by `\n`; XML entities are never expanded; CDATA, `&` and `<` are plain text).
 //!   `<init>` is recognised only outside `<header>`, comments and CDATA.
 //! - Inside `<init>`: the beam line gives `RunInfo.beams` and `weighting_strategy` (IDWTUP), the
-//!   NPRUP process lines `RunInfo.processes`; every other line is kept verbatim in `init_trailer`
+//!   NPRUP process lines `RunInfo.processes` (a line right after them that parses as one more
+//!   process line is an error, not init text); every other line is kept verbatim in `init_trailer`
 //!   (text before `</init>` on the closing line with its `</init>`, which the writer then does
 //!   not repeat).
 //! - Lenient parses of that text: `<initrwgt>` (in the header or in `<init>`; single or double
@@ -75,7 +76,9 @@
 //! (whose value underflows to 0) and a field too many.
 //!
 //! **Errors** name the file, line and event: an event with fewer particle lines than NUP
-//! ([`Error::Parse`] at its `</event>`), a file ending inside an event, a tag or the header
+//! ([`Error::Parse`] at its `</event>`) or with more (a line right after the NUP particle lines,
+//! blank lines aside, that parses as a particle line; the free-format lines that may follow the
+//! particles, `#aMCatNLO`, `<mgrwt>`, text, never do), a file ending inside an event, a tag or the header
 //! ([`Error::Truncated`]), a malformed number. Blank lines, comments and unknown tags between
 //! events are skipped; the end of input between events is accepted without `</LesHouchesEvents>`
 //! (files still being written). NUP is never used to reserve more than a little memory.
@@ -518,12 +521,29 @@ impl<R: BufRead> Reader<R> {
 
         // Trailer lines up to </event>.
         let mut block = Block::None;
+        // Until the first line after the particles that is not blank: a particle line there
+        // is one more than NUP (free-format lines that follow the particles never parse as one).
+        let mut after_particles = true;
         loop {
             let Some(line) = lines.next_line()? else {
                 return Err(lines.truncated(format!(
                     "event {n_event} (from line {start}) is not closed by </event>"
                 )));
             };
+            if after_particles {
+                let t = line.trim_ascii();
+                if !t.is_empty() {
+                    after_particles = false;
+                    let t = t.strip_suffix(b"</event>").unwrap_or(t);
+                    if t.first().is_some_and(|&b| b != b'<' && b != b'#')
+                        && parse_particle(t, &mut Particle::default(), &mut [0; 2]).is_ok()
+                    {
+                        return Err(lines.error(format!(
+                            "event {n_event} (from line {start}) has more particle lines than NUP = {nup}"
+                        )));
+                    }
+                }
+            }
             let mut text: &[u8] = line;
             let mut first_piece = true;
             let mut closed = false;
@@ -1150,6 +1170,9 @@ fn read_init<R: BufRead>(
     };
     push_lossy(&mut extra.init_attributes, attrs);
     let mut nprup: Option<usize> = None;
+    // Until the first line after the NPRUP process lines that is not blank: a process
+    // line there is one more than NPRUP (what follows them never parses as one).
+    let mut after_processes = false;
     let mut first = Some(init_line[end..].to_vec()).filter(|r| !r.trim_ascii().is_empty());
     loop {
         let owned;
@@ -1179,6 +1202,17 @@ fn read_init<R: BufRead>(
         };
         let ct = content.trim_ascii_start();
         let numeric = !(ct.is_empty() || ct[0] == b'#' || ct[0] == b'<');
+        if after_processes && !ct.is_empty() {
+            after_processes = false;
+            if let (true, Some(n)) = (numeric, nprup) {
+                if parse_process_line(ct).is_ok() {
+                    return Err(lines.error(format!(
+                        "the <init> block has more process lines than NPRUP = {n}"
+                    )));
+                }
+            }
+        }
+        let counted = (nprup.is_some(), run.processes.len());
         let result = match nprup {
             None if numeric => parse_beam_line(ct, run).map(|n| nprup = Some(n)),
             Some(n) if numeric && run.processes.len() < n => {
@@ -1204,6 +1238,10 @@ fn read_init<R: BufRead>(
         };
         if let Err(m) = result {
             return Err(lines.error(m));
+        }
+        if counted != (nprup.is_some(), run.processes.len()) {
+            // a beam or process line: the last one expected?
+            after_processes = nprup == Some(run.processes.len());
         }
         if closes {
             break;
