@@ -221,6 +221,124 @@ fn chunks_cover_every_event_once_in_order() {
     }
 }
 
+/// The dijet events with their `E` lines written as the readers take them
+/// besides `E `: HepMC2 with the last `E` line indented, with every one
+/// indented, with far indentation and tabs; HepMC3 with a tab after the `E`.
+fn e_line_variants(dir: &Path) -> Vec<String> {
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let plain = edited_hepmc2(|_, l| Some(l.to_string()));
+    let last = plain.rfind("\nE ").unwrap() + 1;
+    let h3 = dir.join("plain.hepmc3");
+    convert::convert(
+        &[write("plain.hepmc2", &plain)],
+        h3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let h3 = std::fs::read_to_string(&h3).unwrap();
+    vec![
+        write(
+            "last_indented.hepmc2",
+            &format!("{} {}", &plain[..last], &plain[last..]),
+        ),
+        write("indented.hepmc2", &plain.replace("\nE ", "\n  E ")),
+        write(
+            "far_and_tabs.hepmc2",
+            &edited_hepmc2(|e, l| {
+                Some(match l.strip_prefix("E ") {
+                    Some(rest) if e % 2 == 0 => format!("{}E {rest}", " ".repeat(40)),
+                    Some(rest) => format!("\t E\t{rest}"),
+                    None => l.to_string(),
+                })
+            }),
+        ),
+        write("tabs.hepmc3", &h3.replace("\nE ", "\nE\t")),
+    ]
+}
+
+/// `--chunk` counts the events the readers read ([`e_line_variants`]): the
+/// chunks hold every event once, in order, and joined they are the single
+/// run (the counter took only lines starting with `E ` and lost the events
+/// of the others).
+#[test]
+fn chunks_hold_every_event_however_the_e_lines_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    for input in &e_line_variants(dir.path()) {
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC3),
+            ..Default::default()
+        };
+        let whole = convert::convert(std::slice::from_ref(input), &to("whole.hepmc3"), &opts)
+            .unwrap_or_else(|e| panic!("{input}: {e}"));
+        assert_eq!(whole.read, 50, "{input}");
+        assert_eq!(
+            quirk_merge::io::input::count_events(input).unwrap(),
+            whole.read,
+            "{input}"
+        );
+        for n in [2u64, 3] {
+            let parts: Vec<String> = (1..=n)
+                .map(|i| {
+                    let part = to(&format!("part{i}.hepmc3"));
+                    let chunk = ConvertOptions {
+                        chunk: Some((i, n)),
+                        ..opts.clone()
+                    };
+                    convert::convert(std::slice::from_ref(input), &part, &chunk).unwrap();
+                    part
+                })
+                .collect();
+            let joined = convert::convert(&parts, &to("joined.hepmc3"), &opts).unwrap();
+            assert_eq!(joined.read, 50, "{input}: {n} chunks");
+            assert!(
+                read(&dir.path().join("joined.hepmc3")) == read(&dir.path().join("whole.hepmc3")),
+                "{input}: {n} chunks joined differ from the single run"
+            );
+        }
+    }
+}
+
+/// The same inputs in pieces: the bytes of one thread (HepMC2 pieces start
+/// at indented `E` lines too, as its reader takes them), and an indented
+/// HepMC3 `E` line, which its reader refuses, the same error.
+#[test]
+fn convert_in_pieces_takes_the_e_lines_the_readers_take() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut inputs = e_line_variants(dir.path());
+    let h3 = std::fs::read_to_string(dir.path().join("plain.hepmc3")).unwrap();
+    let at = h3.match_indices("\nE ").nth(30).unwrap().0 + 1;
+    let indented = dir.path().join("indented.hepmc3");
+    std::fs::write(&indented, format!("{} {}", &h3[..at], &h3[at..])).unwrap();
+    inputs.push(indented.to_str().unwrap().to_string());
+    for input in &inputs {
+        for opts in [
+            ConvertOptions::default(),
+            ConvertOptions {
+                skip: 7,
+                renumber: true,
+                ..Default::default()
+            },
+        ] {
+            let opts = ConvertOptions {
+                to: Some(Format::HepMC3),
+                ..opts
+            };
+            let r = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts);
+            if input.ends_with("indented.hepmc3") {
+                let e = r.expect_err(input);
+                assert!(e.contains("(event 30): malformed line"), "{e}");
+            } else {
+                assert_eq!(r.unwrap_or_else(|e| panic!("{input}: {e}")).read, 50);
+            }
+        }
+    }
+}
+
 /// Convert `inputs` with `opts` on one thread, then with 2 and 3 threads and
 /// pieces of several sizes (one event each, a few, the default): the same
 /// bytes and summary, or the same error and no output. Returns what the
@@ -338,8 +456,9 @@ fn edited_lhe(edit: impl Fn(usize, &str) -> String) -> String {
 
 /// Pieces parsed in parallel, where the prediction is right and where it is
 /// not: weight names that change in the middle of the input (later pieces
-/// must know them), event lines the splitter does not see (indented `E`
-/// lines: wrong event counts, which matter for --skip and --renumber), joins.
+/// must know them), indented `E` lines, event tags the splitter counts and
+/// the reader does not (in an LHE comment: wrong event counts, which matter
+/// for --skip and --renumber), joins.
 #[test]
 fn convert_in_pieces_is_the_sequential_conversion() {
     let dir = tempfile::tempdir().unwrap();

@@ -523,8 +523,9 @@ mod tests {
         let (s, redone) = run(lhe.to_str().unwrap(), ConvertOptions::default());
         assert_eq!((s.read, redone), (1000, 0));
 
-        // an event line the splitter does not see (indented): the events after it
-        // are numbered one short, which --renumber writes
+        // HepMC2 event lines indented, which the reader takes: the splitter sees
+        // them too, and the events counted for --renumber are right (the
+        // pieces after an indented E line were parsed again)
         let mut text = String::new();
         use std::io::Read;
         flate2::read::MultiGzDecoder::new(std::fs::File::open(plain).unwrap())
@@ -534,13 +535,31 @@ mod tests {
         text.insert_str(at + 1, "  ");
         let dir = tempfile::tempdir().unwrap();
         let odd = dir.path().join("odd.hepmc2");
-        std::fs::write(&odd, text).unwrap();
-        let opts = ConvertOptions {
+        std::fs::write(&odd, &text).unwrap();
+        let renumber = || ConvertOptions {
             renumber: true,
             ..Default::default()
         };
-        let (s, redone) = run(odd.to_str().unwrap(), opts);
-        assert_eq!(s.read, 50);
+        let (s, redone) = run(odd.to_str().unwrap(), renumber());
+        assert_eq!((s.read, redone), (50, 0));
+        let every = dir.path().join("every.hepmc2");
+        std::fs::write(&every, text.replace("\nE ", "\n\t E\t")).unwrap();
+        let (s, redone) = run(every.to_str().unwrap(), renumber());
+        assert_eq!((s.read, redone), (50, 0));
+
+        // an event tag the splitter counts and the reader does not (in an LHE
+        // comment): the events after it are numbered one more, which
+        // --renumber writes
+        let text = std::fs::read_to_string(&lhe).unwrap();
+        let at = text.match_indices("</event>\n").nth(10).unwrap().0 + 9;
+        let commented = dir.path().join("commented.lhe");
+        std::fs::write(
+            &commented,
+            format!("{}<!--\n<event>\n-->\n{}", &text[..at], &text[at..]),
+        )
+        .unwrap();
+        let (s, redone) = run(commented.to_str().unwrap(), renumber());
+        assert_eq!(s.read, 1000);
         assert!(redone > 0);
     }
 }

@@ -337,11 +337,16 @@ pub(crate) fn first_read_error(path: &str, gzip: bool, e: io::Error) -> Error {
 }
 
 /// Count the events of a file quickly, without parsing them: lines that
-/// start an event (`<event` in LHE, `E ` in HepMC). Used to split a file
+/// start an event (`<event` in LHE; in HepMC the `E` lines as the readers
+/// take them, [`super::split::e_line`]: `E` and a blank, in HepMC2 also
+/// after blanks). Used to split a file
 /// into chunks when its event count is not known in advance; the readers
 /// decide what an event is, this scan only has to agree on valid files.
 pub fn count_events(path: &str) -> Result<u64> {
     let (mut input, format) = open_detect(path)?;
+    if format != Format::Lhe {
+        return count_e_lines(&mut *input.reader, path, format == Format::HepMC2);
+    }
     let mut count = 0u64;
     let mut at_line_start = true;
     let mut carry: Vec<u8> = Vec::new();
@@ -403,10 +408,125 @@ pub fn count_events(path: &str) -> Result<u64> {
     Ok(count)
 }
 
+/// The `E` lines of a HepMC stream ([`super::split::e_line`]; `indented`:
+/// HepMC2, whose reader takes blanks before the letter), whatever the
+/// reads cut: a line start that the bytes read so far leave open is carried
+/// over as what decides it (nothing or blanks so far, or `E`).
+fn count_e_lines(reader: &mut dyn BufRead, path: &str, indented: bool) -> Result<u64> {
+    use super::split::e_line;
+    let mut count = 0u64;
+    // at an open line start: what of it was read (`None`: inside a line already decided)
+    let mut open: Option<&'static [u8]> = Some(b"");
+    loop {
+        let buf = match reader.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(Error::io(path, e)),
+        };
+        if buf.is_empty() {
+            break;
+        }
+        let n = buf.len();
+        let mut pos = 0;
+        while pos < n {
+            if let Some(head) = open {
+                let decided = if head.is_empty() {
+                    e_line(&buf[pos..], indented, false)
+                } else {
+                    // `E` ended the last read: its next byte decides
+                    Some(buf[pos] == b'\n' || super::text::is_space(buf[pos]))
+                };
+                match decided {
+                    Some(yes) => {
+                        count += u64::from(yes);
+                        open = None;
+                    }
+                    None => {
+                        // only blanks to the end of the read, perhaps then `E`
+                        open = Some(if buf[n - 1] == b'E' { b"E" } else { b"" });
+                        break;
+                    }
+                }
+            }
+            match memchr::memchr(b'\n', &buf[pos..]) {
+                Some(i) => {
+                    pos += i + 1;
+                    open = Some(b"");
+                }
+                None => pos = n,
+            }
+        }
+        reader.consume(n);
+    }
+    if open == Some(b"E") {
+        count += 1; // the last line, `E` alone
+    }
+    Ok(count)
+}
+
 /// The events `[start, end)` of chunk `i` of `n` (1-based) out of `total`:
 /// contiguous shares `floor((i-1) total / n) .. floor(i total / n)`, so every
 /// event belongs to exactly one chunk and the chunks are in order.
 pub fn chunk_range(i: u64, n: u64, total: u64) -> (u64, u64) {
     let share = |k: u64| ((k as u128 * total as u128) / n as u128) as u64;
     (share(i - 1), share(i))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The counter behind `--chunk` finds the events the readers read,
+    /// however the reads cut the lines: HepMC2 `E` lines indented (by a
+    /// long run of blanks too), followed by a tab or alone at the end;
+    /// HepMC3 `E` lines followed by a tab. (It took only lines starting
+    /// with `E ` and lost the others' events.)
+    #[test]
+    fn e_lines_are_counted_as_the_readers_read_them() {
+        let empty = |e: u64| format!("E {e} -1 -1 -1 -1 0 0 0 0 0 0 0");
+        let mut h2 =
+            String::from("HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n");
+        for (e, lead) in ["", " ", "\t", &" ".repeat(300), "\x0b \r"]
+            .iter()
+            .enumerate()
+        {
+            h2.push_str(&format!(
+                "{lead}{}\n",
+                empty(e as u64).replacen(' ', "\t", 1)
+            ));
+            h2.push_str(&format!("{lead}{}\n\n", empty(10 + e as u64)));
+        }
+        h2.push_str("  E 99 -1 -1 -1 -1 0 0 0 0 0 0 0\r\nHepMC::IO_GenEvent-END_EVENT_LISTING\n");
+        let h3 = "HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\n\
+                  E 1 0 0\nU GEV MM\nE\t2 0 0\nE 3 0 0\r\n\nE\t\t4 0 0\nHepMC::Asciiv3-END_EVENT_LISTING\n";
+        for (text, indented, events) in [(h2.as_str(), true, 11u64), (h3, false, 4)] {
+            let mut read = 0;
+            let mut event = crate::Event::new();
+            if indented {
+                let mut r = crate::io::hepmc2::Reader::new(text.as_bytes(), "t").unwrap();
+                while r.read_event(&mut event).unwrap() {
+                    read += 1;
+                }
+            } else {
+                let mut r = crate::io::hepmc3::Reader::new(text.as_bytes(), "t").unwrap();
+                while r.read_event(&mut event).unwrap() {
+                    read += 1;
+                }
+            }
+            assert_eq!(read, events);
+            for capacity in [1, 2, 3, 7, 64, 1 << 16] {
+                let mut r = BufReader::with_capacity(capacity, text.as_bytes());
+                assert_eq!(
+                    count_e_lines(&mut r, "t", indented).unwrap(),
+                    events,
+                    "reads of {capacity} bytes"
+                );
+            }
+        }
+        // the last line `E` alone, cut from its blanks by a read
+        let mut r = BufReader::with_capacity(2, &b"  E"[..]);
+        assert_eq!(count_e_lines(&mut r, "t", true).unwrap(), 1);
+        let mut r = BufReader::with_capacity(2, &b"  Ex\n \n"[..]);
+        assert_eq!(count_e_lines(&mut r, "t", true).unwrap(), 0);
+    }
 }

@@ -202,7 +202,7 @@ impl AnyReader {
             ReaderKind::HepMC2(r) => Some((
                 ReaderState::HepMC2(r.run_info().clone()),
                 r.lines_consumed(),
-                split::Boundary::ELine,
+                split::Boundary::IndentedELine,
                 Box::new(r.into_inner()),
             )),
             ReaderKind::Lhe(r) => Some((

@@ -1,7 +1,9 @@
 //! Cutting the events of a HepMC2, HepMC3 or LHE input into pieces of whole events,
 //! without parsing them, so that several threads can parse the pieces.
 //!
-//! A piece starts at an event's first line (`E ` in HepMC2 and HepMC3; in
+//! A piece starts at an event's first line (an `E` line as the readers see
+//! it, [`e_line`]: in HepMC3 `E` and a blank at the line start, in HepMC2
+//! also after blanks; in
 //! LHE `<event` at a line start, indented or not, after a line ending in
 //! `</event>` and blank lines) and ends before
 //! the next piece's. Its bytes are followed by a copy of the next piece's
@@ -12,14 +14,17 @@
 //! when asked for, is a prediction from its boundary lines (a reader of the
 //! piece counts them for certain).
 
+use crate::io::text::is_space;
 use memchr::memmem;
 use std::io::Read;
 
 /// How a split point is recognised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Boundary {
-    /// A line starting with `E ` (HepMC2 and HepMC3).
+    /// A line starting with `E` and a blank (HepMC3, whose reader takes no blanks before it).
     ELine,
+    /// The same, also after blanks (HepMC2, whose reader takes them).
+    IndentedELine,
     /// A line starting with `<event` (then `>` or a blank), after a line ending in `</event>`.
     Lhe,
 }
@@ -129,10 +134,18 @@ impl Splitter {
     fn find_split(&self, from: usize) -> Option<usize> {
         let carry = &self.carry[..self.filled];
         match self.boundary {
-            Boundary::ELine => {
+            Boundary::ELine | Boundary::IndentedELine => {
+                let indented = self.boundary == Boundary::IndentedELine;
                 let start = from.max(1) - 1;
-                let i = memmem::find(carry.get(start..)?, b"\nE ")?;
-                Some(start + i + 1)
+                for i in memchr::memchr_iter(b'\n', carry.get(start..)?) {
+                    let line = start + i + 1;
+                    match e_line(&carry[line..], indented, false) {
+                        Some(true) => return Some(line),
+                        Some(false) => {}
+                        None => return None, // decided by bytes not read yet
+                    }
+                }
+                None
             }
             Boundary::Lhe => {
                 // the tag may be indented (MadGraph 2.0 writes "  <event>"), and blank
@@ -161,15 +174,43 @@ impl Splitter {
         }
     }
 
+    /// Where to search for an `E` line again once more bytes are read, when
+    /// [`Splitter::find_split`] found none from `from`: the start of the
+    /// carry's last line if its bytes so far (a few blanks, perhaps then
+    /// `E`) leave it open, else the end of the carry. (A line open after
+    /// more than [`OPEN_LINE`] blanks is given up: the split point is only
+    /// missed, the piece grows, and the search stays linear.)
+    fn e_line_resume(&self, from: usize) -> usize {
+        let carry = &self.carry[..self.filled];
+        let start = from.max(1) - 1;
+        let Some(i) = carry.get(start..).and_then(|c| memchr::memrchr(b'\n', c)) else {
+            return self.filled.max(from);
+        };
+        let line = start + i + 1;
+        let indented = self.boundary == Boundary::IndentedELine;
+        if self.filled - line <= OPEN_LINE && e_line(&carry[line..], indented, false).is_none() {
+            line
+        } else {
+            self.filled
+        }
+    }
+
     /// Events that start in `bytes` (a piece), by their first lines.
     fn count_events(&self, bytes: &[u8]) -> u64 {
         if !self.count {
             return 0;
         }
         match self.boundary {
-            Boundary::ELine => {
-                u64::from(bytes.starts_with(b"E "))
-                    + memmem::find_iter(bytes, b"\nE ").count() as u64
+            Boundary::ELine | Boundary::IndentedELine => {
+                let indented = self.boundary == Boundary::IndentedELine;
+                // (a piece ends at a line end, or with the input)
+                let starts =
+                    std::iter::once(0).chain(memchr::memchr_iter(b'\n', bytes).map(|i| i + 1));
+                starts
+                    .filter(|&line| {
+                        line < bytes.len() && e_line(&bytes[line..], indented, true) == Some(true)
+                    })
+                    .count() as u64
             }
             Boundary::Lhe => memmem::find_iter(bytes, b"<event")
                 .filter(|&i| {
@@ -220,7 +261,12 @@ impl Splitter {
                 from = at; // found again once the rest of its line is read
             } else {
                 // search again from a little before the bytes still to come
-                from = self.filled.saturating_sub(16).max(from);
+                // (E lines: from the start of the last line when what it
+                // holds so far does not decide whether it is one)
+                from = match self.boundary {
+                    Boundary::Lhe => self.filled.saturating_sub(16).max(from),
+                    Boundary::ELine | Boundary::IndentedELine => self.e_line_resume(from),
+                };
             }
             if self.eof {
                 self.done = true;
@@ -241,12 +287,49 @@ impl Splitter {
                     MAX_PIECE >> 20,
                     match self.boundary {
                         Boundary::ELine => "expected a line starting with 'E '",
+                        Boundary::IndentedELine => "expected a line starting with 'E ', indented or not",
                         Boundary::Lhe => "expected '<event>' at the start of the line after '</event>'",
                     }
                 ));
             }
             self.read_more(READ_STEP);
         }
+    }
+}
+
+/// Blanks before an `E` line's letter that [`Splitter::e_line_resume`] waits for.
+const OPEN_LINE: usize = 4096;
+
+/// Whether the line starting at `s[0]` is an event's `E` line as the HepMC
+/// readers take it: `E` then a blank or the line's end, after blanks when
+/// `indented` (HepMC2's reader trims them; HepMC3's does not). `None` when
+/// `s` ends before that is decided, unless `complete` (the input ends there,
+/// and so does the line). The blanks are those of [`is_space`], as the
+/// readers' (`\r` among them: `E\r\n` is a line `E`).
+///
+/// ```
+/// use quirk_merge::io::split::e_line;
+/// assert_eq!(e_line(b"E 1 0 0\n", false, false), Some(true));
+/// assert_eq!(e_line(b"  E\t1 0 0\n", true, false), Some(true));
+/// assert_eq!(e_line(b"  E 1 0 0\n", false, false), Some(false));
+/// assert_eq!(e_line(b"Ex\n", true, false), Some(false));
+/// assert_eq!(e_line(b"   ", true, false), None);
+/// assert_eq!(e_line(b"  E", true, true), Some(true));
+/// ```
+pub fn e_line(s: &[u8], indented: bool, complete: bool) -> Option<bool> {
+    let mut i = 0;
+    if indented {
+        while s.get(i).is_some_and(|&b| is_space(b)) {
+            i += 1;
+        }
+    }
+    match s.get(i) {
+        Some(b'E') => match s.get(i + 1) {
+            Some(&b) => Some(b == b'\n' || is_space(b)),
+            None => complete.then_some(true),
+        },
+        Some(_) => Some(false),
+        None => complete.then_some(false),
     }
 }
 
@@ -325,6 +408,53 @@ mod tests {
                 assert_eq!(joined, text, "target {target} step {step}");
                 assert_eq!(events, 50);
             }
+        }
+    }
+
+    /// HepMC2's reader takes an `E` line after blanks, HepMC3's does not:
+    /// HepMC2 pieces start at indented `E` lines too (a file whose every `E`
+    /// line is indented is cut as any other, not refused for want of a
+    /// boundary), HepMC3 pieces never do (the line is an error there, which
+    /// its reader must meet inside the event before it, as in one piece).
+    /// Both take a tab after the `E`, and count what they cut at.
+    #[test]
+    fn hepmc2_pieces_start_at_indented_e_lines_hepmc3_pieces_do_not() {
+        let mut text = Vec::new();
+        for (e, lead) in ["", "  ", "", "\t", &" ".repeat(300), " \x0b"]
+            .iter()
+            .enumerate()
+        {
+            text.extend_from_slice(format!("{lead}E\t{e} 1 2\nP {e} 21 1.5\nP 7 E 3\n").as_bytes());
+        }
+        for step in [1, 3, 4096] {
+            let ps = pieces(&text, Boundary::IndentedELine, 1, step);
+            assert_eq!(ps.len(), 6, "step {step}");
+            assert!(ps.iter().all(|p| p.events == 1));
+            for p in &ps {
+                let own = &p.bytes[..p.len];
+                let blanks = own.iter().take_while(|&&b| is_space(b)).count();
+                assert!(own[blanks..].starts_with(b"E\t"), "{own:?}");
+            }
+            let qs = pieces(&text, Boundary::ELine, 1, step);
+            assert_eq!(qs.len(), 2, "step {step}");
+            assert_eq!(qs.iter().map(|q| q.events).collect::<Vec<_>>(), [1, 1]);
+            assert!(qs[1].bytes.starts_with(b"E\t2 "));
+        }
+        // every E line indented, far beyond the most a piece may hold before a boundary
+        struct Indented(u64);
+        impl Read for Indented {
+            fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+                let line = format!("  E {} -1 -1 -1 -1 0 0 0 0 0 0 0\n", self.0);
+                self.0 += 1;
+                let n = line.len().min(buf.len());
+                buf[..n].copy_from_slice(&line.as_bytes()[..n]);
+                Ok(n)
+            }
+        }
+        let mut s = Splitter::new(Box::new(Indented(0)), Boundary::IndentedELine, false);
+        for _ in 0..3 {
+            let p = s.next_piece(MAX_PIECE / 2, Vec::new()).unwrap().unwrap();
+            assert!(p.len >= MAX_PIECE / 2 && p.len < MAX_PIECE / 2 + 100);
         }
     }
 
