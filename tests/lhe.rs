@@ -855,6 +855,140 @@ fn malformed_numbers_name_file_line_and_field() {
     assert!(matches!(err, Error::Truncated { .. }), "{err}");
 }
 
+/// An `<event>` tag must begin its line: one after other text (`</event><event>`, after a
+/// comment, after `</init>`, in an event's free-format lines) is an error naming its line,
+/// never an event lost; comments, `</LesHouchesEvents>` and other text after `</event>` are
+/// read as between events. The count of `--chunk` sees every event read and every such tag.
+#[test]
+fn event_tags_must_begin_their_line() {
+    let ev = |n: usize| {
+        format!("<event>\n 2 1 1 91 -1 -1\n 21 -1 0 0 501 502 0 0 {n} {n} 0 0 9\n 21 -1 0 0 502 501 0 0 -{n} {n} 0 0 9\n</event>\n")
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let count = |text: &str| {
+        let path = dir.path().join("count.lhe");
+        std::fs::write(&path, text).unwrap();
+        quirk_merge::io::input::count_events(path.to_str().unwrap())
+    };
+    let (e1, e2, e3) = (ev(100), ev(200), ev(300));
+    // the line of the tag (events from line 6), after which text
+    for (body, line, after) in [
+        (
+            format!("{e1}{e2}").replace("</event>\n<event>", "</event><event>"),
+            10,
+            "</event>",
+        ),
+        (
+            format!("{e1}{e2}").replace("</event>\n<event>", "</event>  <!-- c --> <event>"),
+            10,
+            "</event>  <!-- c -->",
+        ),
+        (
+            format!("{e1}<!-- c --><event>{}", &e2[7..]),
+            11,
+            "<!-- c -->",
+        ),
+        (
+            format!("{e1}<!--\n<event>\n--><event>{}", &e2[7..]),
+            13,
+            "-->",
+        ),
+        (format!("{e1}{e2}text <event>{}", &e3[7..]), 16, "text"),
+        (
+            format!(
+                "{e1}{}",
+                e2.replace("</event>", "<scales a='1'/><EVENT>\n</event>")
+            ),
+            15,
+            "<scales a='1'/>",
+        ),
+        (
+            format!("<event> <!-- c --> <event>{}", &e1[7..]),
+            6,
+            "<!-- c -->",
+        ),
+        (
+            format!(
+                "{}{e2}",
+                e1.replace(" 21 -1 0 0 502", "<!-- c --><event>\n 21 -1 0 0 502")
+            ),
+            9,
+            "<!-- c -->",
+        ),
+    ] {
+        let text = tiny(&body);
+        let err = read_bytes(text.as_bytes(), "tag.lhe").err().unwrap();
+        assert!(matches!(err, Error::Parse { .. }), "{err}");
+        let message = err.to_string();
+        assert!(
+            message.starts_with(&format!("tag.lhe:{line} (event ")) && message.ends_with(&format!(
+                "an <event> tag must begin its line (put it on a line of its own); found after '{after}'"
+            )),
+            "{body}\n{message}"
+        );
+        // the events read before the error, and the line of the error
+        let mut reader = Reader::new(text.as_bytes(), "tag.lhe").unwrap();
+        let mut read = 0;
+        while reader.read_event(&mut Event::new()).is_ok_and(|more| more) {
+            read += 1;
+        }
+        assert!(count(&text).unwrap() > read, "{body}");
+    }
+    // after </init>, also refused by the count
+    let text = tiny(&e1).replace("</init>\n<event>", "</init><event>");
+    let err = Reader::new(text.as_bytes(), "tag.lhe")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.starts_with("tag.lhe:5: an <event> tag must begin its line"),
+        "{err}"
+    );
+    assert!(count(&text).is_err());
+
+    // What is read: comments (one-line, or opened after </event> and spanning lines, holding
+    // event tags), text, the end tag after </event>.
+    for (body, events) in [
+        (
+            format!("{e1}{e2}").replace("</event>\n<event>", "</event> <!-- <event> -->\n<event>"),
+            2,
+        ),
+        (
+            format!("{e1}{e2}").replace(
+                "</event>\n<event>",
+                "</event> x <!--\n<event>\n-->\n<event>",
+            ),
+            2,
+        ),
+        (
+            format!(
+                "{e1}{}",
+                e2.replace("</event>", "<!-- <event> --> x\n</event>")
+            ),
+            2,
+        ),
+        (
+            format!("{e1}{e2}").replace("</event>\n<event>", "</event>\n <!-- c\n --> x\n<event>"),
+            2,
+        ),
+    ] {
+        let text = tiny(&body);
+        let (_, e) =
+            read_bytes(text.as_bytes(), "ok.lhe").unwrap_or_else(|err| panic!("{body}: {err}"));
+        assert_eq!(e.len(), events, "{body}");
+        assert!(count(&text).unwrap() >= events as u64);
+    }
+    let text = format!(
+        "{TINY_HEAD}{e1}{}",
+        e2.replace("</event>\n", "</event></LesHouchesEvents> after\n<event>\n")
+    );
+    let (run, e) = read_bytes(text.as_bytes(), "end.lhe").unwrap();
+    assert_eq!(e.len(), 2);
+    assert_eq!(run.lhe.as_deref().unwrap().epilogue, " after\n<event>\n");
+    let text = format!("{TINY_HEAD}{e1}{e2}</LesHouchesEvents>\n");
+    assert_eq!(count(&text).unwrap(), 2);
+}
+
 #[test]
 fn particle_and_process_lines_beyond_nup_and_nprup_are_errors() {
     let p = [

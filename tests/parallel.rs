@@ -582,6 +582,109 @@ fn convert_in_pieces_fails_as_the_sequential_conversion() {
     }
 }
 
+/// An LHE `<event>` tag after other text on its line (valid XML: `</event><event>`) is refused
+/// with the same error by the one-thread reader, by the pieces of `--threads`, and by
+/// `--chunk`, whose count must reach it: before, the event was lost without a word (also the
+/// last one, which the count of `--chunk` did not see either).
+#[test]
+fn lhe_event_tags_after_other_text_fail_alike_in_one_thread_pieces_and_chunks() {
+    let dir = tempfile::tempdir().unwrap();
+    type Edit = fn(usize, &str) -> String;
+    let cases: [(&str, &str, Edit); 7] = [
+        ("joined", "</event><event>", |e, b| {
+            if e == 10 {
+                b.replace("</event>\n", "</event>")
+            } else {
+                b.to_string()
+            }
+        }),
+        ("comment_between", "</event><!-- c --><event>", |e, b| {
+            if e == 10 {
+                b.replace("</event>\n", "</event><!-- c -->")
+            } else {
+                b.to_string()
+            }
+        }),
+        ("comment_first", "<!-- c --><event>", |e, b| {
+            if e == 11 {
+                format!("<!-- c -->{b}")
+            } else {
+                b.to_string()
+            }
+        }),
+        ("comment_closed", "comment --> <event>", |e, b| {
+            if e == 150 {
+                format!("<!-- a\ncomment --> {b}")
+            } else {
+                b.to_string()
+            }
+        }),
+        ("text_before_last", "foo <event>", |e, b| {
+            if e == 300 {
+                format!("foo {b}")
+            } else {
+                b.to_string()
+            }
+        }),
+        (
+            "text_after_close_before_last",
+            "</event> x <event>",
+            |e, b| {
+                if e == 299 {
+                    b.replace("</event>\n", "</event> x ")
+                } else {
+                    b.to_string()
+                }
+            },
+        ),
+        ("in_trailer", "<x/><event>", |e, b| {
+            if e == 200 {
+                b.replace("</event>\n", "<x/><event>\n</event>\n")
+            } else {
+                b.to_string()
+            }
+        }),
+    ];
+    for (name, marker, edit) in cases {
+        let text = edited_lhe(edit);
+        let line = text[..text.find(marker).unwrap()].matches('\n').count() + 1;
+        let path = dir.path().join(format!("{name}.lhe"));
+        std::fs::write(&path, &text).unwrap();
+        let input = path.to_str().unwrap().to_string();
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC3),
+            ..Default::default()
+        };
+        let e = convert_in_pieces(dir.path(), std::slice::from_ref(&input), "out", &opts)
+            .expect_err(name);
+        let want = format!("{input}:{line} (event ");
+        assert!(e.contains(&want), "{name}: {e}");
+        assert!(
+            e.contains("an <event> tag must begin its line"),
+            "{name}: {e}"
+        );
+        // every chunking: a chunk reaches the tag and fails with the same error
+        for n in [1, 2, 3, 7] {
+            let mut failed = 0;
+            for i in 1..=n {
+                let out = dir.path().join("chunk.hepmc3");
+                let chunk = ConvertOptions {
+                    chunk: Some((i, n)),
+                    ..opts.clone()
+                };
+                if let Err(err) =
+                    convert::convert(std::slice::from_ref(&input), out.to_str().unwrap(), &chunk)
+                {
+                    let err = err.to_string();
+                    assert!(err.contains(&want), "{name} chunk {i}/{n}: {err}");
+                    failed += 1;
+                }
+            }
+            assert!(failed > 0, "{name}: no chunk of {n} reached line {line}");
+        }
+    }
+}
+
 /// Every HepMC2, HepMC3 and LHE file of the corpus, real and hostile: converted in
 /// pieces of one event and of a few kB, the bytes or the error of the
 /// sequential run.

@@ -337,19 +337,19 @@ pub(crate) fn first_read_error(path: &str, gzip: bool, e: io::Error) -> Error {
 }
 
 /// Count the events of a file quickly, without parsing them: lines that
-/// start an event (`<event` in LHE, `E ` in HepMC). Used to split a file
-/// into chunks when its event count is not known in advance; the readers
-/// decide what an event is, this scan only has to agree on valid files.
+/// start an event (`E ` in HepMC; for LHE see [`crate::io::lhe::reader::count_events`]).
+/// Used to split a file into chunks when its event count is not known in
+/// advance; the readers decide what an event is, this scan only has to agree
+/// on valid files, and never count fewer than a reader reads (the last chunk would lose them).
 pub fn count_events(path: &str) -> Result<u64> {
     let (mut input, format) = open_detect(path)?;
+    if format == Format::Lhe {
+        return crate::io::lhe::reader::count_events(input.reader, path);
+    }
     let mut count = 0u64;
     let mut at_line_start = true;
     let mut carry: Vec<u8> = Vec::new();
-    let prefix: &[u8] = match format {
-        Format::Lhe => b"<event",
-        _ => b"E ",
-    };
-    let trim_leading = format == Format::Lhe;
+    let prefix: &[u8] = b"E ";
     loop {
         let buf = match input.reader.fill_buf() {
             Ok(b) => b,
@@ -370,15 +370,7 @@ pub fn count_events(path: &str) -> Result<u64> {
                 carry.extend_from_slice(&buf[pos..line_end.min(pos + need)]);
             }
             if end.is_some() {
-                let mut l: &[u8] = &carry;
-                if trim_leading {
-                    l = l.trim_ascii_start();
-                }
-                if l.starts_with(prefix)
-                    && (format != Format::Lhe
-                        || l.get(6)
-                            .is_none_or(|&b| b == b'>' || super::text::is_space(b)))
-                {
+                if carry.starts_with(prefix) {
                     count += 1;
                 }
                 carry.clear();
@@ -391,14 +383,8 @@ pub fn count_events(path: &str) -> Result<u64> {
         }
         input.reader.consume(n);
     }
-    if !carry.is_empty() {
-        let mut l: &[u8] = &carry;
-        if trim_leading {
-            l = l.trim_ascii_start();
-        }
-        if l.starts_with(prefix) {
-            count += 1;
-        }
+    if carry.starts_with(prefix) {
+        count += 1;
     }
     Ok(count)
 }

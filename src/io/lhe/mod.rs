@@ -49,6 +49,27 @@ pub(crate) fn is_tag(text: &[u8], name: &[u8]) -> bool {
     }
 }
 
+/// Offset of the first `<event` tag (see [`is_tag`]) in `line` outside the `<!-- -->`
+/// comments opened on it; a comment not closed on the line hides the rest of it. The reader
+/// starts an event only at such a tag that begins its line and refuses every other one it
+/// meets, so the lines holding one ([`reader::count_events`]) are never fewer than its events.
+pub(crate) fn event_tag(line: &[u8]) -> Option<usize> {
+    let mut i = 0;
+    while let Some(j) = memchr::memchr(b'<', &line[i..]) {
+        let at = i + j;
+        let r = &line[at..];
+        if r.starts_with(b"<!--") {
+            i = at + 4 + memchr::memmem::find(&r[4..], b"-->")? + 3;
+            continue;
+        }
+        if is_tag(r, b"event") {
+            return Some(at);
+        }
+        i = at + 1;
+    }
+    None
+}
+
 /// Offset of the `>` that closes the tag starting at `text[0]`, skipping quoted attribute values.
 pub(crate) fn tag_end(text: &[u8]) -> Option<usize> {
     let mut quote = 0u8;
@@ -205,6 +226,19 @@ mod tests {
             tag_attributes(b"<weight id='1' />x", 6),
             Some((&b"id='1'"[..], 17))
         );
+    }
+
+    #[test]
+    fn event_tags_outside_comments() {
+        assert_eq!(event_tag(b"<event>"), Some(0));
+        assert_eq!(event_tag(b"  <EVENT npLO='1'>"), Some(2));
+        assert_eq!(event_tag(b"</event><event>"), Some(8));
+        assert_eq!(event_tag(b"<!-- c --><event>"), Some(10));
+        assert_eq!(event_tag(b"x --> <event"), Some(6));
+        assert_eq!(event_tag(b"<!-- <event> -->"), None);
+        assert_eq!(event_tag(b"<!-- <event> --> <event/>"), Some(17));
+        assert_eq!(event_tag(b"a <!-- <event>"), None);
+        assert_eq!(event_tag(b"<eventgroup> </event> <events>"), None);
     }
 
     #[test]

@@ -79,11 +79,17 @@
 //! ([`Error::Parse`] at its `</event>`) or with more (a line right after the NUP particle lines,
 //! blank lines aside, that parses as a particle line; the free-format lines that may follow the
 //! particles, `#aMCatNLO`, `<mgrwt>`, text, never do), a file ending inside an event, a tag or the header
-//! ([`Error::Truncated`]), a malformed number. Blank lines, comments and unknown tags between
-//! events are skipped; the end of input between events is accepted without `</LesHouchesEvents>`
+//! ([`Error::Truncated`]), a malformed number, an `<event>` tag that does not begin its line
+//! (`</event><event>`, `<!-- c --><event>`, one after `</init>` or in an event's free-format lines:
+//! valid XML, but the count of `--chunk` ([`count_events`]) and the splitter of `--threads` find
+//! events by their lines, and a count that missed one would lose it from the last chunk; so it is
+//! refused, by every path alike). Blank lines,
+//! comments (also opened or closed in the middle of a line, and after `</event>` on its line),
+//! text and unknown tags between events are skipped, and `</LesHouchesEvents>` ends the events
+//! there too; the end of input between events is accepted without `</LesHouchesEvents>`
 //! (files still being written). NUP is never used to reserve more than a little memory.
 
-use super::{attribute, is_tag, tag_attributes, tag_end, unescape, Attributes};
+use super::{attribute, event_tag, is_tag, tag_attributes, tag_end, unescape, Attributes};
 use crate::error::{Error, Result};
 use crate::event::{
     Beam, CrossSection, Event, LheEventExtra, LheRunExtra, Particle, ParticleId, Process, RunInfo,
@@ -126,6 +132,22 @@ pub struct Reader<R> {
     lines: LineReader<R>,
     run: RunInfo,
     state: Box<State>,
+}
+
+/// The events of an LHE input, counted without parsing them (for `--chunk`, and to weigh the
+/// cross sections of joined inputs): after `</init>`, the lines holding an `<event` tag outside
+/// the comments opened on them ([`super::event_tag`]). A [`Reader`] starts an event only at such
+/// a tag that begins its line and refuses any other it meets, so this is never fewer than the
+/// events it reads, and counts the line of such an error too: the last chunk reaches the last
+/// event, or the error. It is more only for events commented out over several lines and for
+/// tags after `</LesHouchesEvents>` (chunks then differ a little in size; none is lost).
+pub fn count_events<R: BufRead>(inner: R, source: &str) -> Result<u64> {
+    let mut reader = Reader::new(inner, source)?;
+    let mut n = 0;
+    while let Some(line) = reader.lines.next_line()? {
+        n += u64::from(event_tag(line).is_some());
+    }
+    Ok(n)
 }
 
 /// Everything of the reader but its line source (so that lines can be borrowed while it changes).
@@ -180,7 +202,7 @@ impl<R: BufRead> Reader<R> {
         let mut run = RunInfo::default();
         let mut extra = LheRunExtra::default();
         let init_line = read_header(&mut lines, &mut run, &mut extra)?;
-        read_init(&mut lines, &init_line, &mut run, &mut extra)?;
+        let after_init = read_init(&mut lines, &init_line, &mut run, &mut extra)?;
 
         let mut ids = Vec::new();
         let init_text = extra.init_trailer.join("\n");
@@ -211,7 +233,7 @@ impl<R: BufRead> Reader<R> {
         });
         let beams = [0usize, 1].map(|i| beam_particle(run.beams.get(i), i));
         run.lhe = Some(Box::new(extra));
-        Ok(Reader {
+        let mut reader = Reader {
             lines,
             run,
             state: Box::new(State {
@@ -231,7 +253,12 @@ impl<R: BufRead> Reader<R> {
                 pool: Vec::new(),
                 rest: Vec::new(),
             }),
-        })
+        };
+        let Reader { lines, run, state } = &mut reader;
+        if let Err(message) = after_close(state, run, &after_init) {
+            return Err(lines.error(message));
+        }
+        Ok(reader)
     }
 
     /// What later events are read with: the run information and the weight
@@ -355,33 +382,29 @@ impl<R: BufRead> Reader<R> {
             }
             let t = self.lines.current().trim_ascii_start();
             open_tag = t.first() == Some(&b'<') && tag_end(t).is_none();
-            if self.state.in_comment {
-                self.state.in_comment = memmem::find(t, b"-->").is_none();
-                continue;
-            }
-            if is_tag(t, b"event") {
-                let Some((attrs, end)) = tag_attributes(t, 5) else {
-                    return Err(self
-                        .lines
-                        .error("the <event> tag is not closed on its line"));
-                };
-                push_lossy(&mut extra.tag_attributes, attrs);
-                self.state.rest.clear();
-                self.state.rest.extend_from_slice(t[end..].trim_ascii());
-                return Ok(true);
-            }
-            if is_tag(t, b"/LesHouchesEvents") {
-                let rest = tag_end(t).map_or(&[][..], |e| t[e + 1..].trim_ascii_end());
-                let mut epilogue = String::new();
-                if !rest.trim_ascii().is_empty() {
-                    push_lossy(&mut epilogue, rest);
-                    epilogue.push('\n');
+            match scan_between(t, true, &mut self.state.in_comment) {
+                Between::Nothing => {}
+                Between::Event(at) => {
+                    let t = &t[at..];
+                    let Some((attrs, end)) = tag_attributes(t, 5) else {
+                        return Err(self
+                            .lines
+                            .error("the <event> tag is not closed on its line"));
+                    };
+                    push_lossy(&mut extra.tag_attributes, attrs);
+                    self.state.rest.clear();
+                    self.state.rest.extend_from_slice(t[end..].trim_ascii());
+                    return Ok(true);
                 }
-                self.read_epilogue(epilogue)?;
-                return Ok(false);
-            }
-            if t.starts_with(b"<!--") {
-                self.state.in_comment = memmem::find(&t[4..], b"-->").is_none();
+                Between::Misplaced(at) => {
+                    let message = misplaced_event(&t[..at]);
+                    return Err(self.lines.error(message));
+                }
+                Between::End(at) => {
+                    let epilogue = epilogue_start(&t[at..]);
+                    self.read_epilogue(epilogue)?;
+                    return Ok(false);
+                }
             }
         }
     }
@@ -467,6 +490,10 @@ impl<R: BufRead> Reader<R> {
                 )));
             }
             if t.is_empty() || t[0] == b'#' || t[0] == b'<' {
+                if let Some(at) = event_tag(t) {
+                    let message = misplaced_event(&t[..at]);
+                    return Err(lines.error(message));
+                }
                 let s = pooled(&mut state.pool, line);
                 extra.leading.push(s);
                 continue;
@@ -498,6 +525,10 @@ impl<R: BufRead> Reader<R> {
                         "event {n_event} (from line {start}) has {} particle lines but NUP = {nup}",
                         state.mothup.len()
                     )));
+                }
+                if let Some(at) = event_tag(t) {
+                    let message = misplaced_event(&t[..at]);
+                    return Err(lines.error(message));
                 }
                 let s = pooled(&mut state.pool, line);
                 extra.leading.push(s);
@@ -554,6 +585,9 @@ impl<R: BufRead> Reader<R> {
                     Block::Rwgt => state.rwgt_items(t, run, event, extra),
                     Block::Weights => state.weights_items(t),
                     Block::None if is_tag(t, b"/event") => {
+                        if let Err(message) = after_close(state, run, t) {
+                            return Err(lines.error(message));
+                        }
                         closed = true;
                         break;
                     }
@@ -594,6 +628,10 @@ impl<R: BufRead> Reader<R> {
                     }
                     Block::None => {
                         // A verbatim line (the whole line when it is one); `</event>` may end it.
+                        if let Some(at) = event_tag(t) {
+                            let message = misplaced_event(&t[..at]);
+                            return Err(lines.error(message));
+                        }
                         let keep = if first_piece { line } else { t };
                         let (keep, ends) = match keep.trim_ascii_end().strip_suffix(b"</event>") {
                             Some(k) if !k.trim_ascii().is_empty() => (k, true),
@@ -663,6 +701,100 @@ fn content_error<R: BufRead>(lines: &mut LineReader<R>, message: String) -> Erro
         },
         _ => Error::Parse { pos, message },
     }
+}
+
+/// Go on after the `</init>` or `</event>` tag `t` starts with, on the rest of its line: an
+/// `<event>` tag there is an error (it must begin its line: the count of `--chunk` finds events
+/// by their lines), a comment opened there goes on, `</LesHouchesEvents>` starts the epilogue (read by
+/// the next [`Reader::read_event`]).
+fn after_close(state: &mut State, run: &mut RunInfo, t: &[u8]) -> std::result::Result<(), String> {
+    let Some(from) = tag_end(t).map(|e| e + 1) else {
+        return Ok(());
+    };
+    let rest = &t[from..];
+    if rest.trim_ascii().is_empty() {
+        return Ok(());
+    }
+    match scan_between(rest, false, &mut state.in_comment) {
+        Between::Nothing | Between::Event(_) => Ok(()),
+        Between::Misplaced(at) => Err(misplaced_event(&t[..from + at])),
+        Between::End(at) => {
+            state.in_epilogue = true;
+            if let Some(lhe) = run.lhe.as_mut() {
+                lhe.epilogue.push_str(&epilogue_start(&rest[at..]));
+            }
+            Ok(())
+        }
+    }
+}
+
+/// What text between events holds ([`scan_between`]).
+enum Between {
+    /// Nothing the reader acts on: blanks, comments, text, other tags.
+    Nothing,
+    /// An `<event` tag at this offset that begins its line.
+    Event(usize),
+    /// An `<event` tag at this offset after other text on its line.
+    Misplaced(usize),
+    /// A `</LesHouchesEvents` tag at this offset.
+    End(usize),
+}
+
+/// The first `<event` or `</LesHouchesEvents` tag outside comments in `s`, text between events:
+/// a line (`line_start`) or what follows `</init>` or `</event>` on one. `in_comment` says
+/// whether `s` starts inside a `<!--` comment and becomes whether it ends in one (when no tag
+/// was found).
+fn scan_between(s: &[u8], line_start: bool, in_comment: &mut bool) -> Between {
+    let mut i = 0;
+    loop {
+        if *in_comment {
+            match memmem::find(&s[i..], b"-->") {
+                Some(k) => {
+                    i += k + 3;
+                    *in_comment = false;
+                }
+                None => return Between::Nothing,
+            }
+        }
+        let Some(j) = memchr::memchr(b'<', &s[i..]) else {
+            return Between::Nothing;
+        };
+        let at = i + j;
+        let r = &s[at..];
+        if r.starts_with(b"<!--") {
+            *in_comment = true;
+            i = at + 4;
+        } else if is_tag(r, b"event") {
+            return if line_start && s[..at].trim_ascii().is_empty() {
+                Between::Event(at)
+            } else {
+                Between::Misplaced(at)
+            };
+        } else if is_tag(r, b"/LesHouchesEvents") {
+            return Between::End(at);
+        } else {
+            i = at + 1;
+        }
+    }
+}
+
+/// The error for an `<event` tag after the text `before` on its line.
+fn misplaced_event(before: &[u8]) -> String {
+    format!(
+        "an <event> tag must begin its line (put it on a line of its own); found after '{}'",
+        show(before.trim_ascii())
+    )
+}
+
+/// The start of the epilogue from `t`, which starts with `</LesHouchesEvents>`: the text after the tag.
+fn epilogue_start(t: &[u8]) -> String {
+    let rest = tag_end(t).map_or(&[][..], |e| t[e + 1..].trim_ascii_end());
+    let mut epilogue = String::new();
+    if !rest.trim_ascii().is_empty() {
+        push_lossy(&mut epilogue, rest);
+        epilogue.push('\n');
+    }
+    epilogue
 }
 
 /// Which multi-line weight block the trailer is inside.
@@ -1158,13 +1290,14 @@ fn event_before_init(t: &[u8]) -> Option<String> {
         .then(|| format!("expected <init> before '{}'", show(t)))
 }
 
-/// Read the init block from its tag (`init_line`) to `</init>`.
+/// Read the init block from its tag (`init_line`) to `</init>`; the closing line from its
+/// `</init>` tag on (empty when text came before the tag).
 fn read_init<R: BufRead>(
     lines: &mut LineReader<R>,
     init_line: &[u8],
     run: &mut RunInfo,
     extra: &mut LheRunExtra,
-) -> Result<()> {
+) -> Result<Vec<u8>> {
     let Some((attrs, end)) = tag_attributes(init_line, 4) else {
         return Err(lines.error("the <init> tag is not closed on its line"));
     };
@@ -1173,6 +1306,7 @@ fn read_init<R: BufRead>(
     // Until the first line after the NPRUP process lines that is not blank: a process
     // line there is one more than NPRUP (what follows them never parses as one).
     let mut after_processes = false;
+    let mut closing = Vec::new();
     let mut first = Some(init_line[end..].to_vec()).filter(|r| !r.trim_ascii().is_empty());
     loop {
         let owned;
@@ -1188,6 +1322,7 @@ fn read_init<R: BufRead>(
         };
         let t = line.trim_ascii_start();
         if is_tag(t, b"/init") {
+            closing = t.to_vec();
             break;
         }
         if is_tag(t, b"event") {
@@ -1253,7 +1388,7 @@ fn read_init<R: BufRead>(
             "the <init> block has {} process lines but NPRUP = {n}",
             run.processes.len()
         ))),
-        _ => Ok(()),
+        _ => Ok(closing),
     }
 }
 
