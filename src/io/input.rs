@@ -337,75 +337,18 @@ pub(crate) fn first_read_error(path: &str, gzip: bool, e: io::Error) -> Error {
 }
 
 /// Count the events of a file quickly, without parsing them: lines that
-/// start an event (`<event` in LHE; in HepMC the `E` lines as the readers
-/// take them, [`super::split::e_line`]: `E` and a blank, in HepMC2 also
-/// after blanks). Used to split a file
-/// into chunks when its event count is not known in advance; the readers
-/// decide what an event is, this scan only has to agree on valid files.
+/// start an event (in HepMC the `E` lines as the readers take them,
+/// [`super::split::e_line`]: `E` and a blank, in HepMC2 also after blanks;
+/// for LHE see [`crate::io::lhe::reader::count_events`]). Used to split a
+/// file into chunks when its event count is not known in advance; the readers
+/// decide what an event is, this scan only has to agree on valid files, and
+/// never count fewer than a reader reads (the last chunk would lose them).
 pub fn count_events(path: &str) -> Result<u64> {
     let (mut input, format) = open_detect(path)?;
-    if format != Format::Lhe {
-        return count_e_lines(&mut *input.reader, path, format == Format::HepMC2);
+    if format == Format::Lhe {
+        return crate::io::lhe::reader::count_events(input.reader, path);
     }
-    let mut count = 0u64;
-    let mut at_line_start = true;
-    let mut carry: Vec<u8> = Vec::new();
-    let prefix: &[u8] = match format {
-        Format::Lhe => b"<event",
-        _ => b"E ",
-    };
-    let trim_leading = format == Format::Lhe;
-    loop {
-        let buf = match input.reader.fill_buf() {
-            Ok(b) => b,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(Error::io(path, e)),
-        };
-        if buf.is_empty() {
-            break;
-        }
-        let n = buf.len();
-        let mut pos = 0;
-        while pos < n {
-            let end = memchr::memchr(b'\n', &buf[pos..]).map(|i| pos + i);
-            let line_end = end.unwrap_or(n);
-            // only the first bytes of each line matter
-            if at_line_start || !carry.is_empty() {
-                let need = 16usize.saturating_sub(carry.len());
-                carry.extend_from_slice(&buf[pos..line_end.min(pos + need)]);
-            }
-            if end.is_some() {
-                let mut l: &[u8] = &carry;
-                if trim_leading {
-                    l = l.trim_ascii_start();
-                }
-                if l.starts_with(prefix)
-                    && (format != Format::Lhe
-                        || l.get(6)
-                            .is_none_or(|&b| b == b'>' || super::text::is_space(b)))
-                {
-                    count += 1;
-                }
-                carry.clear();
-                at_line_start = true;
-                pos = line_end + 1;
-            } else {
-                at_line_start = false;
-                pos = n;
-            }
-        }
-        input.reader.consume(n);
-    }
-    if !carry.is_empty() {
-        let mut l: &[u8] = &carry;
-        if trim_leading {
-            l = l.trim_ascii_start();
-        }
-        if l.starts_with(prefix) {
-            count += 1;
-        }
-    }
-    Ok(count)
+    count_e_lines(&mut *input.reader, path, format == Format::HepMC2)
 }
 
 /// The `E` lines of a HepMC stream ([`super::split::e_line`]; `indented`:
