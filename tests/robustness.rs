@@ -944,7 +944,7 @@ fn lying_counts() -> Vec<(&'static str, String, &'static str)> {
         ("n_vtx.hepmc", hepmc2(&H2_EVENT.replace(" 2 10001", " 2000000000 10001")), ":12 (event 1): incomplete event (E line 3): 2 of 2000000000 vertices read"),
         ("n_rnd.hepmc", hepmc2(&H2_EVENT.replace("10002 0 1 1.5", "10002 1000000000 1 2 1 1.5")), ":3 (event 1): E line: expected a random state (as many as announced) (an integer), found '1.5'"),
         ("n_weights.hepmc", hepmc2(&H2_EVENT.replace("10002 0 1 1.5", "10002 0 1000000000 1.5 2.5")), ":3 (event 1): E line: missing field: expected a weight (as many as announced)"),
-        ("n_names.hepmc", hepmc2(&H2_EVENT.replace("U GEV MM\n", "N 1000000000 \"a\" \"b\"\nU GEV MM\n")), ":4 (event 1): N line: missing field: expected a quoted weight name (as many as announced)"),
+        ("n_names.hepmc", hepmc2(&H2_EVENT.replace("U GEV MM\n", "N 1000000000 \"a\" \"b\"\nU GEV MM\n")), ":4 (event 1): N line: it names 1000000000 weights, but the event has 1 (E line 3)"),
         ("n_out.hepmc", hepmc2(&H2_EVENT.replace("V -1 0 0 0 0 0 2 1 0", "V -1 0 0 0 0 0 2 1000000000 0")), ":9 (event 1): V line while vertex -1 still expects 999999999 P line(s)"),
         ("v_weights.hepmc", hepmc2(&H2_EVENT.replace("V -1 0 0 0 0 0 2 1 0", "V -1 0 0 0 0 0 2 1 1000000000 1 2")), ":5 (event 1): V line: missing field: expected a vertex weight (as many as announced)"),
         ("n_flow.hepmc", hepmc2(&H2_EVENT.replace("P 10004 22 0 0 10 10 0 1 0 0 0 0", "P 10004 22 0 0 10 10 0 1 0 0 0 1000000000 1 501")), ":10 (event 1): P line: missing field: expected a flow index (as many flows as announced)"),

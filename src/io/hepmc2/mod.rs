@@ -46,7 +46,10 @@
 //!   spaces and CRLF are accepted; a stream starting directly with an `E` line
 //!   too. An Asciiv3 (HepMC3) listing is rejected with a message that says so.
 //! - `N` lines set [`RunInfo::weight_names`](crate::RunInfo::weight_names) (the
-//!   latest `N` line wins); `C` lines set the event's cross section and the
+//!   latest `N` line wins). An `N` line names as many weights as its `E`
+//!   line carries (HepMC 2.06 stops reading otherwise), and an event without
+//!   one carries as many as the names in force or none; anything else is an
+//!   error naming the line. `C` lines set the event's cross section and the
 //!   run's single [`Process`](crate::event::Process) entry (latest wins).
 //!   `H` is kept as its fields joined by single spaces. Unit names are read
 //!   case-insensitively.

@@ -51,6 +51,8 @@ pub struct Reader<R> {
     unresolved: u64,
     /// Changes of the weight names by `N` lines (see [`Reader::names_generation`]).
     names_generation: u64,
+    /// The weight names the event last read replaced (see [`Reader::names_change`]).
+    names_change: Option<(Vec<String>, u64)>,
 }
 
 /// Buffers reused from event to event (boxed: keeps [`crate::io::AnyReader`] small).
@@ -116,6 +118,7 @@ impl<R: BufRead> Reader<R> {
             }),
             unresolved: 0,
             names_generation: 0,
+            names_change: None,
         }
     }
 
@@ -124,6 +127,21 @@ impl<R: BufRead> Reader<R> {
     /// equal before and after an event when it left them as they were.
     pub fn names_generation(&self) -> u64 {
         self.names_generation
+    }
+
+    /// When the event last read replaced weight names it found (an `N`
+    /// line naming other weights than the names in force, which came from
+    /// an earlier event): those names and where the change is (the `N`
+    /// line, the event). Names learned where there were none are no change.
+    pub fn names_change(&self) -> Option<(&[String], Position)> {
+        self.names_change.as_ref().map(|(before, line)| {
+            let pos = Position {
+                source: self.lines.source().clone(),
+                line: *line,
+                event: self.events_read,
+            };
+            (before.as_slice(), pos)
+        })
     }
 
     /// Bytes of the current piece read so far (see [`Reader::reset_fragment`]).
@@ -242,6 +260,7 @@ impl<R: BufRead> Reader<R> {
         let mut spare_xs = event.cross_section.take();
         let mut spare_hi = event.heavy_ion.take();
         event.clear();
+        self.names_change = None;
 
         // Between events: markers, blank lines, then an E line.
         loop {
@@ -300,6 +319,9 @@ impl<R: BufRead> Reader<R> {
             orphans_left: 0,
             current_bc: 0,
         };
+        // the event's own N line was read; the names it replaced
+        let mut named = false;
+        let mut replaced: Option<Vec<String>> = None;
         loop {
             if w.remaining > 0 {
                 // the common case, a P line: found and parsed in one pass
@@ -379,12 +401,25 @@ impl<R: BufRead> Reader<R> {
                     let name = [kind];
                     let kind_name = std::str::from_utf8(&name).unwrap_or("?");
                     let done = match kind {
-                        b'N' => parse_n_line(
-                            &mut c,
-                            &mut self.run.weight_names,
-                            &mut self.scratch.name_buf,
-                        )
-                        .map(|changed| self.names_generation += u64::from(changed)),
+                        b'N' => {
+                            named = true;
+                            let first_change = replaced.is_none();
+                            let names = NamesLine {
+                                names: &mut self.run.weight_names,
+                                replaced: &mut replaced,
+                                buf: &mut self.scratch.name_buf,
+                                weights: event.weights.len(),
+                                e_line: counts.e_line,
+                            };
+                            parse_n_line(&mut c, names).map(|changed| {
+                                self.names_generation += u64::from(changed);
+                                if first_change && replaced.as_ref().is_some_and(|r| !r.is_empty())
+                                {
+                                    self.names_change =
+                                        replaced.clone().map(|r| (r, self.lines.line_number()));
+                                }
+                            })
+                        }
                         b'U' => parse_u_line(&mut c, event),
                         b'C' => parse_c_line(&mut c).map(|(value, error)| {
                             let mut xs = spare_xs.take().unwrap_or_default();
@@ -447,6 +482,25 @@ impl<R: BufRead> Reader<R> {
             }
         }
 
+        let names = &self.run.weight_names;
+        if !named
+            && !names.is_empty()
+            && !event.weights.is_empty()
+            && names.len() != event.weights.len()
+        {
+            return Err(Error::Parse {
+                pos: Position {
+                    source: self.lines.source().clone(),
+                    line: counts.e_line,
+                    event: self.events_read,
+                },
+                message: format!(
+                    "E line: the event has {} weights and no N line, but the weight names in force (the latest N line's) are {}: {names:?}; HepMC2 needs one name per weight",
+                    event.weights.len(),
+                    names.len()
+                ),
+            });
+        }
         self.link(event, &counts)?;
         debug_assert!(event.check_links().is_ok(), "{:?}", event.check_links());
         Ok(true)
@@ -935,14 +989,43 @@ fn parse_e_line(c: &mut Cursor<'_>, event: &mut Event) -> Result<EventCounts, Fa
     })
 }
 
-/// Parse `N n "name" ..` into `names`, reusing the strings already there;
-/// true when that changed them.
-fn parse_n_line(
-    c: &mut Cursor<'_>,
-    names: &mut Vec<String>,
-    buf: &mut Vec<u8>,
-) -> Result<bool, Fail> {
+/// What an `N` line is read into, and checked against.
+struct NamesLine<'a> {
+    /// The names in force, replaced by the line's.
+    names: &'a mut Vec<String>,
+    /// A copy of `names` from before their first change, once changed.
+    replaced: &'a mut Option<Vec<String>>,
+    buf: &'a mut Vec<u8>,
+    /// The weights of the event (its `E` line, at `e_line`).
+    weights: usize,
+    e_line: u64,
+}
+
+/// Parse `N n "name" ..` into the names, reusing the strings already there;
+/// true when that changed them. `n` must be the event's number of weights:
+/// HepMC 2.06 stops reading otherwise (`GenEvent::read_weight_names` sets
+/// the stream's badbit), and a name without its weight, or a weight
+/// without its name, has no place in the model (the writers would have to
+/// drop or invent names).
+fn parse_n_line(c: &mut Cursor<'_>, line: NamesLine<'_>) -> Result<bool, Fail> {
+    let NamesLine {
+        names,
+        replaced,
+        buf,
+        weights,
+        e_line,
+    } = line;
     let n = c.count("the number of weight names")?;
+    if n != weights {
+        return Err(Fail::Message(format!(
+            "it names {n} weights, but the event has {weights} (E line {e_line})"
+        )));
+    }
+    let mut keep = |names: &Vec<String>| {
+        if replaced.is_none() {
+            *replaced = Some(names.clone());
+        }
+    };
     let mut changed = false;
     let mut k = 0;
     while k < n {
@@ -982,21 +1065,26 @@ fn parse_n_line(
                 "a closing quote must be followed by a space".into(),
             ));
         }
-        match names.get_mut(k) {
+        match names.get(k) {
             Some(old) if old.as_bytes() == &buf[..] => {}
-            Some(old) => {
-                *old = String::from_utf8_lossy(buf).into_owned();
+            Some(_) => {
+                keep(names);
+                names[k] = String::from_utf8_lossy(buf).into_owned();
                 changed = true;
             }
             None => {
+                keep(names);
                 names.push(String::from_utf8_lossy(buf).into_owned());
                 changed = true;
             }
         }
         k += 1;
     }
-    changed |= names.len() > n;
-    names.truncate(n);
+    if names.len() > n {
+        keep(names);
+        changed = true;
+        names.truncate(n);
+    }
     c.end().map(|()| changed)
 }
 
@@ -1343,10 +1431,50 @@ mod tests {
         );
         assert!(r.read_event(&mut e).unwrap());
         assert_eq!(r.run_info().weight_names, vec!["only"]);
-        let msg = err_of(&format!("{HEAD}E 1 -1 -1 -1 -1 0 0 0 0 0 0 0\nN 2 \"a\"\n"));
+        let msg = err_of(&format!(
+            "{HEAD}E 1 -1 -1 -1 -1 0 0 0 0 0 0 2 1 2\nN 2 \"a\"\n"
+        ));
         assert!(
             msg.contains("missing field: expected a quoted weight name"),
             "{msg}"
+        );
+    }
+
+    /// An `N` line names as many weights as its event carries (HepMC 2.06
+    /// stops reading otherwise: `GenEvent::read_weight_names` sets badbit),
+    /// and an event without one carries as many as the names in force, or
+    /// none: the writers never have to drop or invent a name (they wrote
+    /// `N 1 "Weight"` for `N 2 "Weight" "x"`, or `w1` for a second weight, and
+    /// HepMC3 output whose events had fewer weights than names, which its
+    /// own reader refused).
+    #[test]
+    fn weight_names_and_weights_agree() {
+        let e = |n: u64, w: &str| format!("E {n} -1 -1 -1 -1 0 0 0 0 0 0 {w}\n");
+        let msg = err_of(&format!("{HEAD}{}N 2 \"Weight\" \"x\"\n", e(1, "1 0.5")));
+        assert_eq!(
+            msg,
+            "t.hepmc:4 (event 1): N line: it names 2 weights, but the event has 1 (E line 3)"
+        );
+        let msg = err_of(&format!("{HEAD}{}N 1 \"Weight\"\n", e(1, "2 0.5 0.25")));
+        assert_eq!(
+            msg,
+            "t.hepmc:4 (event 1): N line: it names 1 weights, but the event has 2 (E line 3)"
+        );
+        // no N line: the names of the latest one, for as many weights (or none)
+        let named = format!("{HEAD}{}N 2 \"a\" \"b\"\n", e(1, "2 1 2"));
+        let evs = read_all(&format!("{named}{}{}", e(2, "2 3 4"), e(3, "0"))).unwrap();
+        assert_eq!(evs.len(), 3);
+        let msg = err_of(&format!("{named}{}", e(2, "1 3")));
+        assert_eq!(
+            msg,
+            "t.hepmc:5 (event 2): E line: the event has 1 weights and no N line, but the weight names in force (the latest N line's) are 2: [\"a\", \"b\"]; HepMC2 needs one name per weight"
+        );
+        // weights never named (files before HepMC 2.06 have no N lines)
+        assert_eq!(
+            read_all(&format!("{HEAD}{}{}", e(1, "1 1"), e(2, "3 1 2 3")))
+                .unwrap()
+                .len(),
+            2
         );
     }
 
