@@ -665,6 +665,16 @@ fn convert_in_pieces_fails_as_the_sequential_conversion() {
         "bad_number.hepmc3",
         format!("{}{}{}", &h3[..p], fields.join(" "), &h3[end..]).as_bytes(),
     ));
+    // HepMC3: an attribute target that is not an integer, and a tool line, in event 37
+    let a = e37 + h3[e37..].find("\nA ").unwrap() + 1;
+    cases.push(write(
+        "bad_target.hepmc3",
+        format!("{}A abc{}", &h3[..a], &h3[a + 3..]).as_bytes(),
+    ));
+    cases.push(write(
+        "tool_inside.hepmc3",
+        format!("{}T tool\\|1.0\\|text\n{}", &h3[..a], &h3[a..]).as_bytes(),
+    ));
     // LHE: a bad particle line in event 250
     cases.push(write(
         "bad_particle.lhe",

@@ -68,6 +68,8 @@
 //!   of weights differs from the number of names is an error, as in HepMC3.
 //! - Run information (`W`, `T`, `A name value`) may also appear between
 //!   events: it then replaces [`Reader::run_info`] from the next event on.
+//!   Such a line before the event's declared vertices and particles are all
+//!   there is an error naming it (for `A`: its target must be an integer).
 //!   `HepMC::GenEvent-START_EVENT_LISTING` (HepMC3 3.0) is accepted as the
 //!   start marker, `V` lines without a status (same era) as status 0, and
 //!   several listings may follow each other in one stream.

@@ -341,13 +341,35 @@ impl<R: BufRead> Reader<R> {
                 Some(b'V') => self.parse_vertex()?,
                 Some(b'A') => {
                     if !self.parse_attribute()? {
-                        // `A name value`: run information follows the event.
+                        // `A name value`: run information follows the event, if it is complete
+                        if !self.links.complete(event) {
+                            let target = Fields::new(&self.lines.current()[1..]).next_token().unwrap_or_default();
+                            let message = format!(
+                                "expected the attribute target (an integer) after 'A', found '{}': a run attribute ('A name value') cannot come {}",
+                                show(target),
+                                self.links.inside(event)
+                            );
+                            return Err(self.lines.error(message));
+                        }
                         self.lines.push_back();
                         break;
                     }
                 }
                 Some(b'W') if !self.links.weights_read && !self.links.body_started => self.parse_weights(event)?,
                 Some(b'U') => self.parse_units(event)?,
+                Some(b'W' | b'T') if !self.links.complete(event) => {
+                    // run information (it ends the event) where the event still lacks lines
+                    let what = if kind == Some(b'T') {
+                        "a T line (a tool: run information)"
+                    } else if self.links.weights_read {
+                        "a second W line (weight names: run information)"
+                    } else {
+                        "a W line after the event's first V or P line (weight names: run information)"
+                    };
+                    let expected = if kind == Some(b'T') { "U, W, A, V and P" } else { "U, A, V and P" };
+                    let message = format!("{what} {}: expected its {expected} lines", self.links.inside(event));
+                    return Err(self.lines.error(message));
+                }
                 Some(b'E' | b'W' | b'T') => {
                     self.lines.push_back();
                     break;
@@ -709,13 +731,23 @@ impl<R: BufRead> Reader<R> {
     fn parse_attribute(&mut self) -> Result<bool> {
         let line = self.lines.current();
         let mut f = Fields::new(&line[1..]);
-        let Some(id) = f.next_token().and_then(parse_i64) else {
+        let Some(token) = f.next_token() else {
             return Ok(false);
         };
-        let Ok(id) = i32::try_from(id) else {
-            return Err(self
-                .lines
-                .error(format!("attribute target {id} out of range")));
+        let digits = token
+            .strip_prefix(b"-")
+            .or(token.strip_prefix(b"+"))
+            .unwrap_or(token);
+        let id = match parse_i64(token) {
+            Some(id) => i32::try_from(id).ok(),
+            None if !digits.is_empty() && digits.iter().all(u8::is_ascii_digit) => None,
+            None => return Ok(false),
+        };
+        let Some(id) = id else {
+            return Err(self.lines.error(format!(
+                "attribute target {} out of range: expected a 32-bit integer (0 for the event, a particle id > 0, a vertex id < 0)",
+                show(token)
+            )));
         };
         let (name, value) = name_and_value(f.rest());
         if name.is_empty() {
@@ -857,6 +889,26 @@ mod seen {
 }
 
 impl Links {
+    /// The event has the vertices and particles its `E` line declares.
+    fn complete(&self, event: &Event) -> bool {
+        event.particles.len() == self.n_particles
+            && self.explicit.len() + self.implicit.len() == self.n_vertices
+    }
+
+    /// "inside event 1 (E line 4), which declares .. and has .. so far", for
+    /// errors at lines that cannot come before the event is complete.
+    fn inside(&self, event: &Event) -> String {
+        format!(
+            "inside event {} (E line {}), which declares {} vertices and {} particles and has {} and {} so far",
+            event.number,
+            self.e_line,
+            self.n_vertices,
+            self.n_particles,
+            self.explicit.len() + self.implicit.len(),
+            event.particles.len()
+        )
+    }
+
     fn begin(&mut self, n_vertices: usize, n_particles: usize, e_line: u64) {
         for v in &self.explicit {
             if let Some(d) = self.dense.get_mut(v.k as usize - 1) {
@@ -1739,6 +1791,60 @@ mod tests {
             let err = message(read_all(&text).unwrap_err());
             assert!(err.starts_with(expected), "{from} -> {to}: {err}");
         }
+    }
+
+    /// Inside an event that is not complete, an `A` line whose target is not
+    /// an integer, a `T` line or a second `W` line is an error naming that
+    /// line and what was expected there (they were taken for run information
+    /// after the event, and the error was the event's counts, "has 0 and 0").
+    /// After a complete event they are still the run information that follows it.
+    #[test]
+    fn run_lines_inside_an_event_name_what_was_expected() {
+        let event = "E 1 1 2\nU GEV MM\nW 1\nA 1 flow1 501\nP 1 0 21 0 0 1 1 0 4\nV -1 0 [1]\nP 2 -1 21 0 0 1 1 0 1\n";
+        let at_line_7 = |line: &str| {
+            let text = format!("{HEAD}W w\n{}", event.replace("A 1 flow1 501", line));
+            message(read_all(&text).unwrap_err())
+        };
+        let inside = "inside event 1 (E line 4), which declares 1 vertices and 2 particles and has 0 and 0 so far";
+        for target in ["abc", "1.5", "-", "0x1"] {
+            assert_eq!(
+                at_line_7(&format!("A {target} flow1 501")),
+                format!("test:7 (event 1): expected the attribute target (an integer) after 'A', found '{target}': a run attribute ('A name value') cannot come {inside}")
+            );
+        }
+        for target in ["9223372036854775808", "2147483648", "-2147483649"] {
+            assert_eq!(
+                at_line_7(&format!("A {target} flow1 501")),
+                format!("test:7 (event 1): attribute target {target} out of range: expected a 32-bit integer (0 for the event, a particle id > 0, a vertex id < 0)")
+            );
+        }
+        assert_eq!(
+            at_line_7("T tool\\|1.0\\|text"),
+            format!("test:7 (event 1): a T line (a tool: run information) {inside}: expected its U, W, A, V and P lines")
+        );
+        assert_eq!(
+            at_line_7("W a\\|b"),
+            format!("test:7 (event 1): a second W line (weight names: run information) {inside}: expected its U, A, V and P lines")
+        );
+        let text = format!("{HEAD}E 1 1 2\nP 1 0 21 0 0 1 1 0 4\nW 1\n");
+        assert_eq!(
+            message(read_all(&text).unwrap_err()),
+            "test:5 (event 1): a W line after the event's first V or P line (weight names: run information) inside event 1 (E line 3), which declares 1 vertices and 2 particles and has 0 and 1 so far: expected its U, A, V and P lines"
+        );
+        // after a complete event: the run information of the next events
+        let text = format!(
+            "{HEAD}W w\n{event}A tool_note abc\nT tool\\|1.0\\|text\nW v\n{}",
+            event.replace("E 1", "E 2")
+        );
+        let mut r = Reader::new(text.as_bytes(), "t").unwrap();
+        let mut ev = Event::new();
+        assert!(r.read_event(&mut ev).unwrap());
+        assert!(r.read_event(&mut ev).unwrap());
+        assert_eq!(r.run_info().weight_names, ["v"]);
+        assert_eq!(
+            r.run_info().attributes,
+            [("tool_note".to_string(), "abc".to_string())]
+        );
     }
 
     #[test]
