@@ -104,6 +104,94 @@ pub fn parse_chunk(s: &str) -> Result<(u64, u64), String> {
     Ok((i, n))
 }
 
+/// The values an option's number may take; every one must also be finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bounds {
+    /// Any finite number.
+    Finite,
+    /// Above 0.
+    Positive,
+    /// 0 or above.
+    NonNegative,
+    /// In `[lo, hi]`.
+    Closed(f64, f64),
+    /// In `(lo, hi]`.
+    LeftOpen(f64, f64),
+}
+
+impl Bounds {
+    /// True when the finite `v` lies within the bounds.
+    fn contains(self, v: f64) -> bool {
+        match self {
+            Bounds::Finite => true,
+            Bounds::Positive => v > 0.0,
+            Bounds::NonNegative => v >= 0.0,
+            Bounds::Closed(lo, hi) => lo <= v && v <= hi,
+            Bounds::LeftOpen(lo, hi) => lo < v && v <= hi,
+        }
+    }
+
+    /// What the bounds ask for, as the messages say it (`unit`: `GeV`, or empty).
+    fn describe(self, unit: &str) -> String {
+        let of_unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" of {unit}")
+        };
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        match self {
+            Bounds::Finite => format!("a finite number{of_unit}"),
+            Bounds::Positive => format!("a positive number{of_unit}"),
+            Bounds::NonNegative => format!("a number{of_unit} >= 0"),
+            Bounds::Closed(lo, hi) => {
+                format!("in [{}, {}]{unit}", show_number(lo), show_number(hi))
+            }
+            Bounds::LeftOpen(lo, hi) => {
+                format!("in ({}, {}]{unit}", show_number(lo), show_number(hi))
+            }
+        }
+    }
+}
+
+/// The one check of every floating-point option of the binaries: `value` is finite and within
+/// `bounds`, else a usage error (exit 1) `{flag} must be {bounds}, found {value}`, e.g.
+/// `--efrac must be in [0, 1], found 2` or `--mass must be a positive number of GeV, found 0`
+/// (`unit`: `GeV`, or empty). NaN and infinities fail every bound, so no option lets a NaN
+/// into a result.
+pub fn check_number(flag: &str, value: f64, bounds: Bounds, unit: &str) -> Result<f64, Error> {
+    if value.is_finite() && bounds.contains(value) {
+        return Ok(value);
+    }
+    Err(Error::Usage(format!(
+        "{flag} must be {}, found {}",
+        bounds.describe(unit),
+        show_number(value)
+    )))
+}
+
+/// [`check_number`] on each of a list's values (`--eff-b 0.02,0.0005`).
+pub fn check_numbers(flag: &str, values: &[f64], bounds: Bounds, unit: &str) -> Result<(), Error> {
+    for &v in values {
+        check_number(flag, v, bounds, unit)?;
+    }
+    Ok(())
+}
+
+/// A number as a message shows it: the shortest form that reads back exactly (`-1`, `0.5`),
+/// with an exponent when that would be long (`1e-315`, not 300 zeros).
+fn show_number(v: f64) -> String {
+    let plain = v.to_string();
+    if plain.len() > 16 {
+        format!("{v:e}")
+    } else {
+        plain
+    }
+}
+
 /// True when standard error is a terminal (progress bars are drawn only then).
 pub fn stderr_is_terminal() -> bool {
     use std::io::IsTerminal;
@@ -154,5 +242,41 @@ impl Progress {
         if self.enabled {
             eprint!("\r{}\r", " ".repeat(60));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_checked_and_shown_short() {
+        let msg = |v, b, unit| check_number("--x", v, b, unit).unwrap_err().to_string();
+        assert_eq!(
+            msg(1e-315, Bounds::Closed(1e-3, 10.0), "GeV"),
+            "--x must be in [0.001, 10] GeV, found 1e-315"
+        );
+        assert_eq!(
+            msg(-1.0, Bounds::Positive, "GeV"),
+            "--x must be a positive number of GeV, found -1"
+        );
+        assert_eq!(
+            msg(f64::NAN, Bounds::Finite, ""),
+            "--x must be a finite number, found NaN"
+        );
+        assert_eq!(
+            msg(-0.5, Bounds::NonNegative, ""),
+            "--x must be a number >= 0, found -0.5"
+        );
+        assert_eq!(
+            msg(0.0, Bounds::LeftOpen(0.0, 1.0), ""),
+            "--x must be in (0, 1], found 0"
+        );
+        assert!(check_number("--x", f64::INFINITY, Bounds::NonNegative, "").is_err());
+        assert_eq!(
+            check_number("--x", 0.0, Bounds::NonNegative, "").ok(),
+            Some(0.0)
+        );
+        assert!(check_numbers("--x", &[0.5, 2.0], Bounds::Closed(0.0, 1.0), "").is_err());
     }
 }

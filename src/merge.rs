@@ -26,11 +26,14 @@
 //! HepMC2 barcodes (writers renumber) and copied colour-flow values are
 //! shifted above the production event's largest tag so that they never clash.
 
+use crate::cli::{check_number, Bounds};
 use crate::error::{Error, Result};
 use crate::event::{Event, Particle, ParticleId, Vertex, VertexId};
 use crate::kinematics::{FourVector, Reframe};
 use crate::pdg;
-use crate::radiation::{self, Pi0Mode, Pion, RadiationConfig, Radiator};
+use crate::radiation::{
+    self, Pi0Mode, Pion, RadiationConfig, Radiator, MAX_TEMPERATURE, MIN_TEMPERATURE,
+};
 use rand::Rng;
 use std::collections::HashMap;
 
@@ -81,18 +84,13 @@ impl Default for MergeConfig {
 impl MergeConfig {
     /// Check the values of the settings.
     pub fn validate(&self) -> Result<()> {
-        if !(0.0..=1.0).contains(&self.efrac) {
-            return Err(Error::Usage(format!(
-                "--efrac must be in [0, 1], found {}",
-                self.efrac
-            )));
-        }
-        let t = self.radiation.temperature;
-        if !(t.is_finite() && t > 0.0) {
-            return Err(Error::Usage(format!(
-                "--temperature must be a positive number of GeV, found {t}"
-            )));
-        }
+        check_number("--efrac", self.efrac, Bounds::Closed(0.0, 1.0), "")?;
+        check_number(
+            "--temperature",
+            self.radiation.temperature,
+            Bounds::Closed(MIN_TEMPERATURE, MAX_TEMPERATURE),
+            "GeV",
+        )?;
         if let Some(q) = self.quirk_pid {
             if q == 0 {
                 return Err(Error::Usage("--quirk-pid must be a nonzero PDG id".into()));
@@ -103,9 +101,12 @@ impl MergeConfig {
                 return Err(Error::Usage("--scalar-pid must be a nonzero PDG id".into()));
             }
         }
-        if !(self.mass_tolerance.is_finite() && self.mass_tolerance >= 0.0) {
-            return Err(Error::Usage("the mass tolerance must be >= 0".into()));
-        }
+        check_number(
+            "--mass-tolerance",
+            self.mass_tolerance,
+            Bounds::NonNegative,
+            "",
+        )?;
         Ok(())
     }
 }

@@ -53,6 +53,16 @@ use std::f64::consts::PI;
 /// The largest pion budget accepted, in GeV: 1000 TeV, about 2 million pions (80 MB).
 pub const MAX_PION_BUDGET: f64 = 1e6;
 
+/// The lowest pion temperature [`Radiator::new`] accepts, in GeV (1 MeV: pions all but at
+/// rest). Far below it `m/T` overflows (T below about 1e-309 GeV), and no thermal spectrum of
+/// pions is meant there.
+pub const MIN_TEMPERATURE: f64 = 1e-3;
+
+/// The highest pion temperature [`Radiator::new`] accepts, in GeV: well above any hadronic
+/// scale (the default is the Hagedorn temperature, 0.150 GeV); above it a quirk pair's budget
+/// gives a handful of pions, not a thermal spectrum.
+pub const MAX_TEMPERATURE: f64 = 10.0;
+
 /// The random generator of one event.
 pub type EventRng = rand_chacha::ChaCha12Rng;
 
@@ -110,8 +120,8 @@ impl Default for RadiationConfig {
 /// Errors of the radiation step.
 #[derive(Debug, thiserror::Error)]
 pub enum RadiationError {
-    /// The temperature is not a positive finite number.
-    #[error("pion temperature must be positive and finite, got {0} GeV")]
+    /// The temperature is outside [[`MIN_TEMPERATURE`], [`MAX_TEMPERATURE`]].
+    #[error("pion temperature must be in [{MIN_TEMPERATURE}, {MAX_TEMPERATURE}] GeV, got {0} GeV")]
     Temperature(f64),
     /// The pion energy budget is negative, NaN, infinite or above [`MAX_PION_BUDGET`].
     #[error("pion energy budget must be in [0, 1e6] GeV, got {0} GeV")]
@@ -190,11 +200,12 @@ pub struct ThermalSampler {
 impl ThermalSampler {
     /// The sampler for a particle of `mass` (GeV, >= 0) at `temperature` (GeV, > 0).
     ///
-    /// Both must be finite, the temperature positive; [`Radiator::new`] checks this for the
-    /// pions. Other values give a sampler whose samples, cdf and means are all NaN.
+    /// Both must be finite, the temperature positive, and `m/T` finite (a subnormal `T`
+    /// overflows it); [`Radiator::new`] checks a narrower range for the pions. Other values
+    /// give a sampler whose samples, cdf and means are all NaN.
     pub fn new(mass: f64, temperature: f64) -> Self {
         let (m, t) = (mass, temperature);
-        if !(m.is_finite() && m >= 0.0 && t.is_finite() && t > 0.0) {
+        if !(m.is_finite() && m >= 0.0 && t.is_finite() && t > 0.0 && (m / t).is_finite()) {
             return ThermalSampler {
                 mass: m,
                 temperature: t,
@@ -402,9 +413,13 @@ fn half_gamma<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     0.5 * z * z
 }
 
-/// `e^x K_n(x)` for `x > 0` from `K_n(x) = int_0^inf exp(-x cosh t) cosh(n t) dt`, by the
-/// trapezoidal rule (exponentially accurate for this analytic, even integrand).
+/// `e^x K_n(x)` for finite `x > 0` from `K_n(x) = int_0^inf exp(-x cosh t) cosh(n t) dt`, by
+/// the trapezoidal rule (exponentially accurate for this analytic, even integrand). Other `x`
+/// give NaN: for an infinite `x` the step would be 0 and the sum would never end.
 fn scaled_bessel_k(n: i32, x: f64) -> f64 {
+    if !(x > 0.0 && x.is_finite()) {
+        return f64::NAN;
+    }
     let h = 0.05 * (1.0f64).min(1.0 / x.sqrt());
     let nf = f64::from(n);
     let mut sum = 0.5; // t = 0: exp(0) cosh(0), half weight
@@ -561,10 +576,11 @@ pub struct Radiator {
 }
 
 impl Radiator {
-    /// A radiator for `config`; the temperature must be positive and finite.
+    /// A radiator for `config`; the temperature must be in [[`MIN_TEMPERATURE`],
+    /// [`MAX_TEMPERATURE`]].
     pub fn new(config: RadiationConfig) -> Result<Self, RadiationError> {
         let t = config.temperature;
-        if !(t.is_finite() && t > 0.0) {
+        if !(MIN_TEMPERATURE..=MAX_TEMPERATURE).contains(&t) {
             return Err(RadiationError::Temperature(t));
         }
         Ok(Radiator {
@@ -892,6 +908,7 @@ mod tests {
         let e = 1.0f64.exp();
         assert!((scaled_bessel_k(1, 1.0) / e - 0.6019072301972346).abs() < 1e-14);
         assert!((scaled_bessel_k(2, 1.0) / e - 1.624838898635177).abs() < 1e-14);
+        assert!(scaled_bessel_k(2, f64::INFINITY).is_nan() && scaled_bessel_k(2, 0.0).is_nan());
         // K2(x) -> 2/x^2 for small x; large x: e^x K_n(x) -> sqrt(pi/(2x))
         let x = 1e-6;
         assert!((x * x * scaled_bessel_k(2, x) * (-x).exp() - 2.0).abs() < 1e-9);
@@ -937,6 +954,9 @@ mod tests {
             (0.1, f64::NAN),
             (-1.0, 0.1),
             (f64::INFINITY, 0.1),
+            // m/T overflows: the Bessel sum's step was 0 and it never ended
+            (0.1, 1e-315),
+            (0.1, 5e-324),
         ] {
             let s = ThermalSampler::new(m, t);
             assert!(s.sample(&mut rng).is_nan());

@@ -210,7 +210,7 @@ fn usage_errors_exit_1_and_write_nothing() {
         (
             MERGE,
             vec![prod, "--efrac", "0.5", "--temperature", "-1", "-o", out_s],
-            "--temperature must be a positive number of GeV, found -1",
+            "--temperature must be in [0.001, 10] GeV, found -1",
         ),
         (
             MERGE,
@@ -228,17 +228,17 @@ fn usage_errors_exit_1_and_write_nothing() {
                 "-o",
                 out_s,
             ],
-            "the mass tolerance must be >= 0",
+            "--mass-tolerance must be a number >= 0, found -1",
         ),
         (
             MERGE,
             vec![prod, "--efrac", "0.5", "--temperature=-1", "-o", out_s],
-            "--temperature must be a positive number of GeV, found -1",
+            "--temperature must be in [0.001, 10] GeV, found -1",
         ),
         (
             MERGE,
             vec![prod, "--efrac", "0.5", "--temperature", "0", "-o", out_s],
-            "--temperature must be a positive number of GeV, found 0",
+            "--temperature must be in [0.001, 10] GeV, found 0",
         ),
         (MERGE, vec![prod, "-o", out_s], "--efrac"),
         (
@@ -316,6 +316,78 @@ fn usage_errors_exit_1_and_write_nothing() {
     );
     assert!(!odd.exists());
     assert!(part_files(dir.path()).is_empty());
+}
+
+/// Run with a time limit: a run that does not end in `secs` is killed and the test fails.
+fn run_with_timeout(program: &str, args: &[&str], secs: u64) -> Run {
+    let mut child = Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{program}: {e}"));
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{} {args:?} did not finish in {secs} s", name_of(program));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("output");
+    Run {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// `--temperature` takes [0.001, 10] GeV: a subnormal value (whose m/T overflowed, and the
+/// sampler's Bessel sum then never ended) and values far outside are usage errors; the ends
+/// of the range run promptly.
+#[test]
+fn merge_temperature_is_checked_against_its_range_and_never_hangs() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(2, &[]));
+    let prod = path_str(&prod);
+    let out = dir.path().join("out.hepmc2");
+    let out_s = path_str(&out);
+    for t in [
+        "1e-315", "5e-324", "1e-309", "1e-6", "1e-4", "1e3", "1e6", "nan", "inf",
+    ] {
+        let r = run_with_timeout(
+            MERGE,
+            &[
+                "/dev/null",
+                "--efrac",
+                "0.5",
+                "--temperature",
+                t,
+                "-o",
+                out_s,
+            ],
+            60,
+        );
+        assert_eq!(r.code, Some(1), "T = {t}: {}", r.stderr);
+        assert!(
+            r.stderr
+                .contains("--temperature must be in [0.001, 10] GeV, found"),
+            "T = {t}: {}",
+            r.stderr
+        );
+        assert!(!out.exists(), "T = {t} wrote an output");
+    }
+    for t in ["0.001", "0.15", "10"] {
+        let r = run_with_timeout(
+            MERGE,
+            &[prod, "--efrac", "1", "--temperature", t, "-q", "-o", out_s],
+            60,
+        );
+        assert_eq!(r.code, Some(0), "T = {t}: {}", r.stderr);
+        assert_eq!(read_events(&out).len(), 2, "T = {t}");
+    }
 }
 
 #[test]

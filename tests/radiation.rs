@@ -170,7 +170,7 @@ fn edge_cases() {
     }
     // first two draws neutral (1/9), plus parity flips that leave two neutrals
     assert!(pairs > 100, "{pairs} pairs");
-    for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+    for bad in [0.0, -0.1, f64::NAN, f64::INFINITY, 1e-315, 1e-4, 11.0] {
         assert!(matches!(
             Radiator::new(RadiationConfig {
                 temperature: bad,

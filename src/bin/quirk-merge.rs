@@ -34,7 +34,7 @@ struct Args {
     /// Fraction of the pair's kinetic energy radiated as pions, in [0, 1].
     #[arg(long, value_name = "F", allow_negative_numbers = true)]
     efrac: f64,
-    /// Temperature of the pion spectrum in GeV.
+    /// Temperature of the pion spectrum in GeV, in [0.001, 10].
     #[arg(
         long,
         value_name = "T",
