@@ -974,6 +974,48 @@ fn a_closed_pipe_ends_quietly_with_status_0() {
     }
 }
 
+/// `--info` (text and JSON) writes its description like every other output: a reader that
+/// went away ends the run quietly with status 0, a full disk is an I/O error (exit 4).
+#[test]
+fn convert_info_ends_quietly_on_a_closed_pipe_and_fails_on_a_full_disk() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(40, &[]));
+    let p = path_str(&prod);
+    for args in [vec!["--info", p, p], vec!["--info", "--json", p, p]] {
+        let mut child = Command::new(CONVERT)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        drop(child.stdout.take()); // the reader goes away before anything is written
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert_eq!(err, "", "{args:?}");
+        if !Path::new("/dev/full").exists() {
+            continue;
+        }
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = Command::new(CONVERT)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(4), "{args:?}: {err}");
+        assert_eq!(
+            err, "quirk-convert: error: -: No space left on device (os error 28)\n",
+            "{args:?}"
+        );
+    }
+}
+
 /// A generator that writes its first line alone and the rest a little later
 /// (as MadGraph's `<?xml ...?>` line or HepMC's leading blank line may come):
 /// both binaries still recognise the format on standard input.

@@ -4,7 +4,8 @@ use anyhow::Context;
 use clap::Parser;
 use quirk_merge::cli;
 use quirk_merge::convert::{self, ConvertOptions};
-use quirk_merge::io::{FloatStyle, Format, WriteOptions};
+use quirk_merge::io::{FloatStyle, Format, Output, WriteOptions};
+use std::io::Write;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -85,14 +86,22 @@ fn main() -> std::process::ExitCode {
 
 fn run(args: Args) -> anyhow::Result<()> {
     if args.info {
+        // Through an Output as every other output: a closed pipe is an I/O error that ends the
+        // run quietly (cli::run), a full disk one that exits 4; println! would panic on both.
+        let mut out = Output::create("-", false)?;
         for path in &args.files {
             let fi = convert::info(path)?;
-            if args.json {
-                println!("{}", serde_json::to_string(&fi)?);
+            let text = if args.json {
+                format!("{}\n", serde_json::to_string(&fi)?)
             } else {
-                println!("{fi}\n");
-            }
+                format!("{fi}\n\n")
+            };
+            // each file's description as soon as it is known
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.flush())
+                .map_err(|e| quirk_merge::Error::io("-", e))?;
         }
+        out.commit()?;
         return Ok(());
     }
     if args.files.len() < 2 {
