@@ -1,6 +1,6 @@
 //! Shared command-line plumbing of the binaries: argument parsing with the
-//! documented exit codes, error reporting, quiet exit on a closed pipe, and
-//! the summary printed on standard error.
+//! documented exit codes, error reporting, quiet exit on a closed pipe, the
+//! summary printed on standard error, and the checks of option values.
 //!
 //! Exit codes (README, "Exit codes"): 0 success (also when the reader of our
 //! standard output went away, `| head`); 1 usage error (bad flag or value);
@@ -15,6 +15,22 @@ use std::process::ExitCode;
 pub const EXIT_OK: u8 = 0;
 /// Exit code for usage errors.
 pub const EXIT_USAGE: u8 = 1;
+
+/// `eprint!` that never panics. `eprint!` panics when standard error cannot be written
+/// (`2>/dev/full`, a closed pipe or terminal), turning a finished run into exit 101; a message
+/// nobody can read must not change the outcome, so the write error is ignored.
+pub fn stderr_write(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let _ = std::io::stderr().lock().write_fmt(args);
+}
+
+/// `eprintln!` that never panics (see [`stderr_write`]): the message and its newline under
+/// one lock of standard error, as `eprintln!` writes them.
+pub fn stderr_line(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+}
 
 /// Parse arguments with clap, mapping its errors to our exit codes: `--help`
 /// and `--version` print and exit 0, anything else prints clap's message and exits 1.
@@ -55,7 +71,7 @@ pub fn run(program: &str, body: impl FnOnce() -> anyhow::Result<()>) -> ExitCode
                     break;
                 }
             }
-            eprintln!("{program}: error: {msg}");
+            stderr_line(format_args!("{program}: error: {msg}"));
             ExitCode::from(exit_code(&err))
         }
     }
@@ -226,21 +242,21 @@ impl Progress {
                 let frac = (done as f64 / t as f64).min(1.0);
                 let width = 30;
                 let filled = (frac * width as f64) as usize;
-                eprint!(
+                stderr_write(format_args!(
                     "\r[{}{}] {:5.1}% {events} events",
                     "#".repeat(filled),
                     " ".repeat(width - filled),
                     100.0 * frac
-                );
+                ));
             }
-            _ => eprint!("\r{events} events"),
+            _ => stderr_write(format_args!("\r{events} events")),
         }
     }
 
     /// Clear the progress line.
     pub fn finish(&mut self) {
         if self.enabled {
-            eprint!("\r{}\r", " ".repeat(60));
+            stderr_write(format_args!("\r{}\r", " ".repeat(60)));
         }
     }
 }

@@ -9,6 +9,9 @@
 //! - [`radiation`] and [`merge`]: the quirk signal,
 //! - the binaries in `src/bin/` are thin layers over these modules.
 #![forbid(unsafe_code)]
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
 
 pub mod cli;
 pub mod convert;

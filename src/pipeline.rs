@@ -147,7 +147,7 @@ pub fn run_merge(job: &MergeJob) -> Result<MergeStats> {
 
 /// Announce what was detected, once.
 fn announce(job: &MergeJob, report: &crate::merge::EventReport) {
-    eprintln!(
+    crate::cli::stderr_line(format_args!(
         "quirk-merge: quirk pair {}/{} with m = {:.4} GeV{}; scalar mass {:.4} GeV{}",
         report.quirk_pid,
         -report.quirk_pid,
@@ -163,7 +163,7 @@ fn announce(job: &MergeJob, report: &crate::merge::EventReport) {
         } else {
             " (unshowered g g)"
         },
-    );
+    ));
 }
 
 /// The `--strict` check of a merged event.

@@ -914,6 +914,52 @@ fn a_full_disk_is_a_clear_error_and_exit_4() {
     }
 }
 
+/// Standard error that cannot be written (`2>/dev/full`) changes no exit code: a finished
+/// run is 0, bad input 2, a usage error 1 (eprintln! panicked with 101 in all of them).
+#[test]
+fn an_unwritable_standard_error_changes_no_exit_code() {
+    if !Path::new("/dev/full").exists() {
+        eprintln!("no /dev/full, skipping");
+        return;
+    }
+    let dir = tempdir();
+    let text = production_lhe(3, &[]);
+    let prod = file(dir.path(), "prod.lhe", &text);
+    let cut = file(dir.path(), "cut.lhe", &text[..text.len() - 200]);
+    let (p, c) = (path_str(&prod), path_str(&cut));
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    let cases: Vec<(&str, Vec<&str>, i32)> = vec![
+        (CONVERT, vec![p, o], 0),
+        (CONVERT, vec![c, o], 2),
+        (CONVERT, vec![p], 1),
+        (MERGE, vec![p, "--efrac", "0.5", "-o", o], 0),
+        (
+            MERGE,
+            vec![p, "--efrac", "0.5", "--threads", "2", "-o", o],
+            0,
+        ),
+        (MERGE, vec![c, "--efrac", "0.5", "-o", o], 2),
+        (MERGE, vec![p, "--efrac", "2", "-o", o], 1),
+    ];
+    for (program, args, code) in cases {
+        let _ = std::fs::remove_file(&out);
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let status = Command::new(program)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(full)
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(code), "{} {args:?}", name_of(program));
+        assert_eq!(out.exists(), code == 0, "{} {args:?}", name_of(program));
+    }
+}
+
 /// Read a little of a child's standard output, close the pipe, and return
 /// its exit code and standard error.
 fn read_a_little_then_close(mut child: Child) -> (Option<i32>, String) {

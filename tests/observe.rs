@@ -1010,6 +1010,34 @@ fn binary_errors_and_exit_codes() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// Standard error that cannot be written (`2>/dev/full`) changes no exit code: the summary
+/// line of a finished run and the message of bad input are lost, the codes stay 0 and 2
+/// (eprintln! panicked with 101).
+#[test]
+fn binary_exit_codes_do_not_depend_on_a_writable_standard_error() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("s.csv"), 5, 3, 3);
+    std::fs::write(d.join("bad.csv"), "event,px,py,pz,e\n1,1,2,oops,4\n").unwrap();
+    let out = d.join("o.csv");
+    for (input, code) in [("s.csv", 0), ("bad.csv", 2)] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let status = bin()
+            .args(["observe", path_str(&d.join(input)), "-o", path_str(&out)])
+            .stderr(full)
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(code), "{input}");
+    }
+    assert!(std::fs::read_to_string(&out).unwrap().lines().count() == 6);
+}
+
 #[test]
 fn binary_ends_quietly_on_a_closed_pipe() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,5 +1,9 @@
 //! quirk-convert: convert event files between LHE, HepMC2, HepMC3 and JSON Lines.
 
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 use anyhow::Context;
 use clap::Parser;
 use quirk_merge::cli;
@@ -133,7 +137,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     let summary = convert::convert(inputs, output, &opts)
         .with_context(|| format!("converting into {output}"))?;
     if !args.quiet {
-        eprintln!("quirk-convert: {summary}");
+        cli::stderr_line(format_args!("quirk-convert: {summary}"));
     }
     Ok(())
 }

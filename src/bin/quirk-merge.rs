@@ -1,6 +1,10 @@
 //! quirk-merge: quirk-pair production events in, the quirk signal (thermal
 //! pions + annihilation jets following the diquirk momentum) out as HepMC.
 
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 use clap::Parser;
 use quirk_merge::cli;
 use quirk_merge::io::{FloatStyle, Format, WriteOptions};
@@ -162,7 +166,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     job.config.validate()?;
     let stats = pipeline::run_merge(&job)?;
     if !args.quiet {
-        eprintln!("quirk-merge: {stats}");
+        cli::stderr_line(format_args!("quirk-merge: {stats}"));
     }
     Ok(())
 }

@@ -1,6 +1,10 @@
 //! quirk-observe: the track observables, dijet selection, yields and plots of
 //! the quirk search, from truth-level event files or Delphes-like text.
 
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use quirk_merge::cli;
 use quirk_merge::io::float::{push_f64, push_int, FloatStyle};
@@ -337,7 +341,7 @@ fn main() {
         Ok(()) => 0,
         Err(e) if e.is_broken_pipe() => 0,
         Err(e) => {
-            eprintln!("quirk-observe: {e}");
+            cli::stderr_line(format_args!("quirk-observe: {e}"));
             e.exit_code()
         }
     };
@@ -417,12 +421,12 @@ fn observe(c: ObserveCmd) -> Result<()> {
     }
     writer.finish()?.commit()?;
     if let Some((i, k)) = c.chunk {
-        eprintln!(
+        cli::stderr_line(format_args!(
             "quirk-observe: chunk {i}/{k}: events {}..{} of the inputs, {n} observed -> {}",
             first + 1,
             first + n,
             c.output
-        );
+        ));
         if n != end - first {
             return Err(Error::Usage(format!(
                 "chunk {i}/{k}: expected {} events, the inputs gave {n} (did a file change since it was counted?)",
@@ -430,7 +434,7 @@ fn observe(c: ObserveCmd) -> Result<()> {
             )));
         }
     } else if c.output != "-" {
-        eprintln!("quirk-observe: {n} events -> {}", c.output);
+        cli::stderr_line(format_args!("quirk-observe: {n} events -> {}", c.output));
     }
     Ok(())
 }
@@ -456,12 +460,12 @@ fn join(c: JoinCmd) -> Result<()> {
     }
     writer.finish()?.commit()?;
     let parts: Vec<String> = per_file.iter().map(|r| r.to_string()).collect();
-    eprintln!(
+    cli::stderr_line(format_args!(
         "quirk-observe: joined {} files ({} rows) -> {total} rows in {}",
         c.inputs.len(),
         parts.join(" + "),
         c.output
-    );
+    ));
     Ok(())
 }
 
@@ -631,13 +635,13 @@ fn window(c: WindowCmd) -> Result<()> {
     };
     let sample = analysis::read_signal(&SampleSpec::of_files(&c.signal), &config, false)?;
     let w = analysis::signal_window(&sample, c.mass, c.fraction)?;
-    eprintln!(
+    cli::stderr_line(format_args!(
         "quirk-observe: {} preselected of {} events; {}% below {} GeV",
         sample.selected.len(),
         sample.totals.events,
         c.fraction * 100.0,
         w.hi
-    );
+    ));
     write_text("-", &format!("{}:{}\n", w.lo, w.hi))
 }
 
@@ -678,11 +682,11 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
     }
     let path = format!("{}/histograms.csv", c.output.trim_end_matches('/'));
     write_text(&path, &table)?;
-    eprintln!(
+    cli::stderr_line(format_args!(
         "quirk-observe: {} plots and histograms.csv in {}",
         plots.len(),
         c.output
-    );
+    ));
     Ok(())
 }
 
