@@ -208,6 +208,18 @@ fn show_number(v: f64) -> String {
     }
 }
 
+/// Refuse standard input (`-`) given more than once among a run's inputs, before anything is
+/// read: the second reader would start in the middle of the stream and report an unknown
+/// format, not the mistake.
+pub fn stdin_at_most_once<'a>(inputs: impl IntoIterator<Item = &'a str>) -> Result<(), Error> {
+    if inputs.into_iter().filter(|p| *p == "-").count() > 1 {
+        return Err(Error::Usage(
+            "standard input ('-') is given twice: it can be read only once".into(),
+        ));
+    }
+    Ok(())
+}
+
 /// True when standard error is a terminal (progress bars are drawn only then).
 pub fn stderr_is_terminal() -> bool {
     use std::io::IsTerminal;

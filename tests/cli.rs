@@ -287,6 +287,22 @@ fn usage_errors_exit_1_and_write_nothing() {
             "chunk 0/4: need 1 <= I <= N",
         ),
         (CONVERT, vec![prod, out_s, "--json"], "--info"),
+        // standard input read twice: the second reader got the middle of the stream
+        (
+            MERGE,
+            vec!["-", "--jets", "-", "--efrac", "0.5", "-o", out_s],
+            "standard input ('-') is given twice: it can be read only once",
+        ),
+        (
+            CONVERT,
+            vec!["-", "-", out_s],
+            "standard input ('-') is given twice: it can be read only once",
+        ),
+        (
+            CONVERT,
+            vec!["--info", "-", prod, "-"],
+            "standard input ('-') is given twice: it can be read only once",
+        ),
     ];
     for (program, args, says) in &cases {
         let r = run(program, args);

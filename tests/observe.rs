@@ -1010,6 +1010,48 @@ fn binary_errors_and_exit_codes() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// Standard input given twice, in one sample or in two, is a usage error before anything is
+/// read (the second reader would get the middle of the stream).
+#[test]
+fn binary_refuses_standard_input_given_twice() {
+    let cases: [&[&str]; 7] = [
+        &["observe", "-", "-"],
+        &["join", "-", "-"],
+        &["window", "-", "-", "--mass", "1000"],
+        &[
+            "select",
+            "--signal",
+            "-",
+            "--signal",
+            "-",
+            "--background",
+            "b.csv",
+            "--mass",
+            "1000",
+        ],
+        &[
+            "select",
+            "--signal",
+            "-",
+            "--background",
+            "-",
+            "--mass",
+            "1000",
+        ],
+        &["plot", "--signal", "-", "-"],
+        &["plot", "--signal", "-", "--background", "-"],
+    ];
+    for args in cases {
+        let out = bin().args(args).stdin(Stdio::piped()).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(
+            err, "quirk-observe: standard input ('-') is given twice: it can be read only once\n",
+            "{args:?}"
+        );
+    }
+}
+
 /// Standard error that cannot be written (`2>/dev/full`) changes no exit code: the summary
 /// line of a finished run and the message of bad input are lost, the codes stay 0 and 2
 /// (eprintln! panicked with 101).

@@ -90,6 +90,7 @@ fn main() -> std::process::ExitCode {
 
 fn run(args: Args) -> anyhow::Result<()> {
     if args.info {
+        cli::stdin_at_most_once(args.files.iter().map(String::as_str))?;
         // Through an Output as every other output: a closed pipe is an I/O error that ends the
         // run quietly (cli::run), a full disk one that exits 4; println! would panic on both.
         let mut out = Output::create("-", false)?;
@@ -116,6 +117,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     }
     let (inputs, output) = args.files.split_at(args.files.len() - 1);
     let output = &output[0];
+    cli::stdin_at_most_once(inputs.iter().map(String::as_str))?;
     let opts = ConvertOptions {
         to: args.to,
         skip: args.skip,

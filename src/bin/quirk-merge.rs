@@ -125,6 +125,11 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
+    cli::stdin_at_most_once(
+        [args.production.as_str()]
+            .into_iter()
+            .chain(args.jets.as_deref()),
+    )?;
     let format = quirk_merge::convert::output_format(&args.output, args.format)?;
     let job = MergeJob {
         production: args.production,

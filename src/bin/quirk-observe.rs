@@ -356,19 +356,39 @@ fn samples(m: Option<&ArgMatches>, id: &str) -> Vec<Vec<String>> {
         .unwrap_or_default()
 }
 
+/// Every file of the samples, for [`cli::stdin_at_most_once`].
+fn all_files<'a>(samples: &'a [&'a [Vec<String>]]) -> impl Iterator<Item = &'a str> {
+    samples
+        .iter()
+        .flat_map(|s| s.iter().flatten().map(String::as_str))
+}
+
 fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
     match cli.command {
-        Command::Observe(c) => observe(c),
-        Command::Join(c) => join(c),
+        Command::Observe(c) => {
+            cli::stdin_at_most_once(c.inputs.iter().map(String::as_str))?;
+            observe(c)
+        }
+        Command::Join(c) => {
+            cli::stdin_at_most_once(c.inputs.iter().map(String::as_str))?;
+            join(c)
+        }
         Command::Jets(c) => jets(c),
         Command::Select(c) => {
             let m = matches.subcommand_matches("select");
-            select(c, &samples(m, "signal"), &samples(m, "background"))
+            let (signal, background) = (samples(m, "signal"), samples(m, "background"));
+            cli::stdin_at_most_once(all_files(&[&signal, &background]))?;
+            select(c, &signal, &background)
         }
-        Command::Window(c) => window(c),
+        Command::Window(c) => {
+            cli::stdin_at_most_once(c.signal.iter().map(String::as_str))?;
+            window(c)
+        }
         Command::Plot(c) => {
             let m = matches.subcommand_matches("plot");
-            plot(c, &samples(m, "signal"), &samples(m, "background"))
+            let (signal, background) = (samples(m, "signal"), samples(m, "background"));
+            cli::stdin_at_most_once(all_files(&[&signal, &background]))?;
+            plot(c, &signal, &background)
         }
         Command::Model(c) => model(c),
     }
