@@ -627,6 +627,9 @@ fn the_68_percent_window() {
         "{w:?}"
     );
     assert!(window_68(&[(2900.0, 1.0)], 1500.0, 0.68).is_err());
+    // a mass far below the signal (m_jj above 6m) would give a negative lower edge
+    let err = window_68(&ev, 400.0, 0.68).unwrap_err();
+    assert!(err.contains("negative lower edge"), "{err}");
     assert!(window_68(&[], 1500.0, 0.68).is_err());
     assert_eq!(
         Window::parse("2820:3360"),
@@ -1008,6 +1011,148 @@ fn binary_errors_and_exit_codes() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// Every floating-point option is checked before anything is read: NaN, infinities, a
+/// non-positive mass, luminosity or cross section, efficiencies and fractions outside (0, 1]
+/// are usage errors naming the flag (they gave NaN or nonsense results with exit 0).
+#[test]
+fn binary_refuses_option_values_that_are_not_meaningful() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("sig.csv"), 20, 60, 21);
+    write_sample(&d.join("bkg.csv"), 20, 10, 22);
+    let (sig, bkg) = (d.join("sig_obs.csv"), d.join("bkg_obs.csv"));
+    observe_to(&[path_str(&d.join("sig.csv")), "--xsec", "0.5"], &sig);
+    observe_to(&[path_str(&d.join("bkg.csv")), "--xsec", "1000"], &bkg);
+    let table = d.join("sig.csv");
+    let (s, b, t) = (path_str(&sig), path_str(&bkg), path_str(&table));
+    let out = d.join("o.csv");
+    let o = path_str(&out);
+    let select = |extra: &[&'static str]| -> Vec<String> {
+        let mut v: Vec<String> = ["select", "--signal", s, "--window", "1900:3500"]
+            .iter()
+            .chain(&["--background", b])
+            .map(|a| a.to_string())
+            .collect();
+        v.extend(extra.iter().map(|a| a.to_string()));
+        v
+    };
+    let owned = |args: &[&str]| -> Vec<String> { args.iter().map(|a| a.to_string()).collect() };
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            owned(&["window", s, "--mass", "nan"]),
+            "--mass must be a positive number of GeV, found NaN",
+        ),
+        (
+            owned(&["window", s, "--mass", "0"]),
+            "--mass must be a positive number of GeV, found 0",
+        ),
+        (
+            owned(&["window", s, "--mass", "1000", "--fraction", "1.5"]),
+            "--fraction must be in (0, 1], found 1.5",
+        ),
+        (
+            owned(&["window", s, "--mass", "1000", "--ystar-max", "nan"]),
+            "--ystar-max must be a positive number, found NaN",
+        ),
+        (
+            select(&["--lumi", "nan"]),
+            "--lumi must be a positive number of fb^-1, found NaN",
+        ),
+        (
+            select(&["--lumi=-1"]),
+            "--lumi must be a positive number of fb^-1, found -1",
+        ),
+        (
+            select(&["--eff-b", "2"]),
+            "--eff-b must be in (0, 1], found 2",
+        ),
+        (
+            select(&["--eff-b", "0.02,nan"]),
+            "--eff-b must be in (0, 1], found NaN",
+        ),
+        (
+            select(&["--signal-xsec", "inf"]),
+            "--signal-xsec must be a positive number of pb, found inf",
+        ),
+        (
+            select(&["--background-xsec=-1"]),
+            "--background-xsec must be a positive number of pb, found -1",
+        ),
+        (
+            select(&["--mjj-min", "nan"]),
+            "--mjj-min must be a number of GeV >= 0, found NaN",
+        ),
+        (
+            select(&["--presel-jet-pt=-5"]),
+            "--presel-jet-pt must be a number of GeV >= 0, found -5",
+        ),
+        (
+            select(&["--jet-eta-max", "inf"]),
+            "--jet-eta-max must be a positive number, found inf",
+        ),
+        (
+            owned(&["observe", t, "--xsec", "nan", "-o", o]),
+            "--xsec must be a positive number of pb, found NaN",
+        ),
+        (
+            owned(&["observe", t, "--track-pt-min", "nan", "-o", o]),
+            "--track-pt-min must be a number of GeV >= 0, found NaN",
+        ),
+        (
+            owned(&["jets", t, "--ptmin", "nan"]),
+            "--ptmin must be a number of GeV >= 0, found NaN",
+        ),
+        (
+            owned(&[
+                "plot",
+                "--signal",
+                s,
+                "--background",
+                b,
+                "--background-xsec",
+                "nan",
+            ]),
+            "--background-xsec must be a positive number of pb, found NaN",
+        ),
+        (
+            owned(&["model", "--masses", "1000,inf", "--lambdas", "10"]),
+            "--masses must be a positive number of GeV, found inf",
+        ),
+        (
+            owned(&[
+                "model",
+                "--masses",
+                "1000",
+                "--lambdas",
+                "10",
+                "--ekin",
+                "nan",
+            ]),
+            "--ekin must be a number of GeV >= 0, found NaN",
+        ),
+        (
+            owned(&[
+                "model",
+                "--masses",
+                "1000",
+                "--lambdas",
+                "10",
+                "--efrac",
+                "nan",
+            ]),
+            "--efrac must be in [0, 1], found NaN",
+        ),
+    ];
+    for (args, says) in &cases {
+        let r = bin().args(args).current_dir(d).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err, format!("quirk-observe: {says}\n"), "{args:?}");
+        assert!(r.stdout.is_empty(), "{args:?}");
+        assert!(!out.exists(), "{args:?}");
+    }
 }
 
 /// Standard input given twice, in one sample or in two, is a usage error before anything is

@@ -6,7 +6,7 @@
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
-use quirk_merge::cli;
+use quirk_merge::cli::{self, check_number, check_numbers, Bounds};
 use quirk_merge::io::float::{push_f64, push_int, FloatStyle};
 use quirk_merge::io::Output;
 use quirk_merge::observe::analysis::{
@@ -130,12 +130,14 @@ struct PreselArgs {
 }
 
 impl PreselArgs {
-    fn preselection(&self) -> Preselection {
-        Preselection {
+    fn preselection(&self) -> Result<Preselection> {
+        let p = Preselection {
             jet_pt_min: self.presel_jet_pt,
             ystar_max: self.ystar_max,
             mjj_min: self.mjj_min,
-        }
+        };
+        p.validate()?;
+        Ok(p)
     }
 }
 
@@ -220,10 +222,10 @@ struct SelectCmd {
     /// Integrated luminosity in fb^-1
     #[arg(long, default_value_t = 140.0)]
     lumi: f64,
-    /// Background efficiencies of the N_tracks cuts
+    /// Background efficiencies of the N_tracks cuts, each in (0, 1]
     #[arg(long, value_delimiter = ',', default_values_t = [0.02, 0.0005])]
     eff_b: Vec<f64>,
-    /// Fraction of the signal below the upper edge of the window
+    /// Fraction of the signal below the upper edge of the window, in (0, 1]
     #[arg(long, default_value_t = 0.68)]
     fraction: f64,
     /// Also write the table as CSV here (`-`: standard output, instead of the text table)
@@ -243,7 +245,7 @@ struct WindowCmd {
     /// Quirk mass m in GeV
     #[arg(long)]
     mass: f64,
-    /// Fraction of the signal below the upper edge
+    /// Fraction of the signal below the upper edge, in (0, 1]
     #[arg(long, default_value_t = 0.68)]
     fraction: f64,
     #[command(flatten)]
@@ -403,6 +405,9 @@ fn write_text(path: &str, text: &str) -> Result<()> {
 
 fn observe(c: ObserveCmd) -> Result<()> {
     let options = c.observe.options()?;
+    if let Some(x) = c.xsec {
+        check_number("--xsec", x, Bounds::Positive, "pb")?;
+    }
     // The events [first, end) of all inputs together that this run observes.
     let (first, count) = quirk_merge::convert::select_range_counted(
         &c.inputs,
@@ -514,6 +519,7 @@ fn jets(c: JetsCmd) -> Result<()> {
         ..ObserveOptions::default()
     };
     options.validate()?;
+    check_number("--ptmin", c.ptmin, Bounds::NonNegative, "GeV")?;
     let mut source = EventSource::open(&c.input)?;
     let mut out = Output::create(&c.output, false)?;
     let mut inputs = EventInputs::new();
@@ -610,9 +616,20 @@ fn specs(
 }
 
 fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
+    check_numbers("--mass", &c.mass, Bounds::Positive, "GeV")?;
+    check_numbers("--signal-xsec", &c.signal_xsec, Bounds::Positive, "pb")?;
+    check_numbers(
+        "--background-xsec",
+        &c.background_xsec,
+        Bounds::Positive,
+        "pb",
+    )?;
+    check_number("--lumi", c.lumi, Bounds::Positive, "fb^-1")?;
+    check_numbers("--eff-b", &c.eff_b, Bounds::LeftOpen(0.0, 1.0), "")?;
+    check_number("--fraction", c.fraction, Bounds::LeftOpen(0.0, 1.0), "")?;
     let config = SelectConfig {
         observe: c.observe.options()?,
-        preselection: c.presel.preselection(),
+        preselection: c.presel.preselection()?,
         lumi_fb: c.lumi,
         efficiencies: c.eff_b.clone(),
         window_fraction: c.fraction,
@@ -647,9 +664,11 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
 }
 
 fn window(c: WindowCmd) -> Result<()> {
+    check_number("--mass", c.mass, Bounds::Positive, "GeV")?;
+    check_number("--fraction", c.fraction, Bounds::LeftOpen(0.0, 1.0), "")?;
     let config = SelectConfig {
         observe: c.observe.options()?,
-        preselection: c.presel.preselection(),
+        preselection: c.presel.preselection()?,
         window_fraction: c.fraction,
         ..SelectConfig::default()
     };
@@ -666,6 +685,12 @@ fn window(c: WindowCmd) -> Result<()> {
 }
 
 fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
+    check_numbers(
+        "--background-xsec",
+        &c.background_xsec,
+        Bounds::Positive,
+        "pb",
+    )?;
     let cuts = match (c.cuts, c.window) {
         (CutsArg::None, _) => PlotCuts::None,
         (CutsArg::Preselection, _) => PlotCuts::Preselection,
@@ -676,7 +701,7 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
     };
     let config = PlotConfig {
         observe: c.observe.options()?,
-        preselection: c.presel.preselection(),
+        preselection: c.presel.preselection()?,
         cuts,
         bins: c.bins.max(1),
     };
@@ -711,18 +736,17 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
 }
 
 fn model(c: ModelCmd) -> Result<()> {
+    check_numbers("--masses", &c.masses, Bounds::Positive, "GeV")?;
+    check_numbers("--lambdas", &c.lambdas, Bounds::Positive, "GeV")?;
+    check_numbers("--efrac", &c.efrac, Bounds::Closed(0.0, 1.0), "")?;
+    if let Some(e) = c.ekin {
+        check_number("--ekin", e, Bounds::NonNegative, "GeV")?;
+    }
+    check_number("--ekin-over-m", c.ekin_over_m, Bounds::NonNegative, "")?;
     let mut points = Vec::new();
     for &m in &c.masses {
         for &l in &c.lambdas {
-            if !(m > 0.0 && l > 0.0) {
-                return Err(Error::Usage(format!(
-                    "masses and scales must be positive, got m = {m}, Lambda' = {l}"
-                )));
-            }
             for &f in &c.efrac {
-                if !(0.0..=1.0).contains(&f) {
-                    return Err(Error::Usage(format!("E_frac must lie in [0, 1], got {f}")));
-                }
                 let e_kin = c.ekin.unwrap_or(c.ekin_over_m * m);
                 points.push(ModelPoint::new(m, l, e_kin, f));
             }

@@ -35,30 +35,20 @@ impl Default for ObserveOptions {
 }
 
 impl ObserveOptions {
-    /// Check the values (a usage error names the bad one).
+    /// Check the values (a usage error names the bad one by its quirk-observe flag): every
+    /// value finite, the radius and the acceptances positive, the thresholds >= 0.
     pub fn validate(&self) -> crate::Result<()> {
-        let bad = |what: &str, v: f64| {
-            crate::Error::Usage(format!("{what} must be a positive number, got {v}"))
-        };
-        if !(self.jet_r > 0.0 && self.jet_r.is_finite()) {
-            return Err(bad("the jet radius", self.jet_r));
-        }
-        for (what, v) in [
-            ("the jet |eta| acceptance", self.jet_eta_max),
-            ("the track |eta| acceptance", self.track_eta_max),
-        ] {
-            if v.is_nan() || v <= 0.0 {
-                return Err(bad(what, v));
-            }
-        }
-        for (what, v) in [
-            ("the jet pT threshold", self.jet_pt_min),
-            ("the track pT threshold", self.track_pt_min),
-        ] {
-            if v.is_nan() || v < 0.0 {
-                return Err(crate::Error::Usage(format!("{what} must be >= 0, got {v}")));
-            }
-        }
+        use crate::cli::{check_number, Bounds};
+        check_number("--jet-r", self.jet_r, Bounds::Positive, "")?;
+        check_number("--jet-eta-max", self.jet_eta_max, Bounds::Positive, "")?;
+        check_number("--track-eta-max", self.track_eta_max, Bounds::Positive, "")?;
+        check_number("--jet-pt-min", self.jet_pt_min, Bounds::NonNegative, "GeV")?;
+        check_number(
+            "--track-pt-min",
+            self.track_pt_min,
+            Bounds::NonNegative,
+            "GeV",
+        )?;
         Ok(())
     }
 

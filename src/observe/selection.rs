@@ -44,6 +44,21 @@ impl Default for Preselection {
 }
 
 impl Preselection {
+    /// Check the values (a usage error names the bad one by its quirk-observe flag): finite,
+    /// the |y*| cut positive, the pT and m_jj thresholds >= 0.
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::cli::{check_number, Bounds};
+        check_number(
+            "--presel-jet-pt",
+            self.jet_pt_min,
+            Bounds::NonNegative,
+            "GeV",
+        )?;
+        check_number("--ystar-max", self.ystar_max, Bounds::Positive, "")?;
+        check_number("--mjj-min", self.mjj_min, Bounds::NonNegative, "GeV")?;
+        Ok(())
+    }
+
     /// True when the event passes every cut (a missing value fails).
     pub fn passes(&self, o: &Observables) -> bool {
         o.n_jets >= 2
@@ -120,10 +135,14 @@ pub fn window_68(events: &[(f64, f64)], mass: f64, fraction: f64) -> Result<Wind
             "the 68% upper edge {hi} GeV is not above 2m = {two_m} GeV: give the window instead"
         ));
     }
-    Ok(Window {
-        lo: two_m - (hi - two_m) / 2.0,
-        hi,
-    })
+    let lo = two_m - (hi - two_m) / 2.0;
+    if lo < 0.0 {
+        // only when the signal's m_jj reaches above 6m: m is not this sample's quirk mass
+        return Err(format!(
+            "the 68% rule gives a negative lower edge {lo} GeV (upper edge {hi} GeV, 2m = {two_m} GeV): is m the quirk mass of this sample? give the window instead"
+        ));
+    }
+    Ok(Window { lo, hi })
 }
 
 /// Totals of one sample: what normalises its yields.
