@@ -210,7 +210,7 @@ fn usage_errors_exit_1_and_write_nothing() {
         (
             MERGE,
             vec![prod, "--efrac", "0.5", "--temperature", "-1", "-o", out_s],
-            "--temperature must be a positive number of GeV, found -1",
+            "--temperature must be in [0.001, 10] GeV, found -1",
         ),
         (
             MERGE,
@@ -228,17 +228,17 @@ fn usage_errors_exit_1_and_write_nothing() {
                 "-o",
                 out_s,
             ],
-            "the mass tolerance must be >= 0",
+            "--mass-tolerance must be a number >= 0, found -1",
         ),
         (
             MERGE,
             vec![prod, "--efrac", "0.5", "--temperature=-1", "-o", out_s],
-            "--temperature must be a positive number of GeV, found -1",
+            "--temperature must be in [0.001, 10] GeV, found -1",
         ),
         (
             MERGE,
             vec![prod, "--efrac", "0.5", "--temperature", "0", "-o", out_s],
-            "--temperature must be a positive number of GeV, found 0",
+            "--temperature must be in [0.001, 10] GeV, found 0",
         ),
         (MERGE, vec![prod, "-o", out_s], "--efrac"),
         (
@@ -287,6 +287,22 @@ fn usage_errors_exit_1_and_write_nothing() {
             "chunk 0/4: need 1 <= I <= N",
         ),
         (CONVERT, vec![prod, out_s, "--json"], "--info"),
+        // standard input read twice: the second reader got the middle of the stream
+        (
+            MERGE,
+            vec!["-", "--jets", "-", "--efrac", "0.5", "-o", out_s],
+            "standard input ('-') is given twice: it can be read only once",
+        ),
+        (
+            CONVERT,
+            vec!["-", "-", out_s],
+            "standard input ('-') is given twice: it can be read only once",
+        ),
+        (
+            CONVERT,
+            vec!["--info", "-", prod, "-"],
+            "standard input ('-') is given twice: it can be read only once",
+        ),
     ];
     for (program, args, says) in &cases {
         let r = run(program, args);
@@ -316,6 +332,78 @@ fn usage_errors_exit_1_and_write_nothing() {
     );
     assert!(!odd.exists());
     assert!(part_files(dir.path()).is_empty());
+}
+
+/// Run with a time limit: a run that does not end in `secs` is killed and the test fails.
+fn run_with_timeout(program: &str, args: &[&str], secs: u64) -> Run {
+    let mut child = Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{program}: {e}"));
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{} {args:?} did not finish in {secs} s", name_of(program));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("output");
+    Run {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// `--temperature` takes [0.001, 10] GeV: a subnormal value (whose m/T overflowed, and the
+/// sampler's Bessel sum then never ended) and values far outside are usage errors; the ends
+/// of the range run promptly.
+#[test]
+fn merge_temperature_is_checked_against_its_range_and_never_hangs() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(2, &[]));
+    let prod = path_str(&prod);
+    let out = dir.path().join("out.hepmc2");
+    let out_s = path_str(&out);
+    for t in [
+        "1e-315", "5e-324", "1e-309", "1e-6", "1e-4", "1e3", "1e6", "nan", "inf",
+    ] {
+        let r = run_with_timeout(
+            MERGE,
+            &[
+                "/dev/null",
+                "--efrac",
+                "0.5",
+                "--temperature",
+                t,
+                "-o",
+                out_s,
+            ],
+            60,
+        );
+        assert_eq!(r.code, Some(1), "T = {t}: {}", r.stderr);
+        assert!(
+            r.stderr
+                .contains("--temperature must be in [0.001, 10] GeV, found"),
+            "T = {t}: {}",
+            r.stderr
+        );
+        assert!(!out.exists(), "T = {t} wrote an output");
+    }
+    for t in ["0.001", "0.15", "10"] {
+        let r = run_with_timeout(
+            MERGE,
+            &[prod, "--efrac", "1", "--temperature", t, "-q", "-o", out_s],
+            60,
+        );
+        assert_eq!(r.code, Some(0), "T = {t}: {}", r.stderr);
+        assert_eq!(read_events(&out).len(), 2, "T = {t}");
+    }
 }
 
 #[test]
@@ -842,6 +930,52 @@ fn a_full_disk_is_a_clear_error_and_exit_4() {
     }
 }
 
+/// Standard error that cannot be written (`2>/dev/full`) changes no exit code: a finished
+/// run is 0, bad input 2, a usage error 1 (eprintln! panicked with 101 in all of them).
+#[test]
+fn an_unwritable_standard_error_changes_no_exit_code() {
+    if !Path::new("/dev/full").exists() {
+        eprintln!("no /dev/full, skipping");
+        return;
+    }
+    let dir = tempdir();
+    let text = production_lhe(3, &[]);
+    let prod = file(dir.path(), "prod.lhe", &text);
+    let cut = file(dir.path(), "cut.lhe", &text[..text.len() - 200]);
+    let (p, c) = (path_str(&prod), path_str(&cut));
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    let cases: Vec<(&str, Vec<&str>, i32)> = vec![
+        (CONVERT, vec![p, o], 0),
+        (CONVERT, vec![c, o], 2),
+        (CONVERT, vec![p], 1),
+        (MERGE, vec![p, "--efrac", "0.5", "-o", o], 0),
+        (
+            MERGE,
+            vec![p, "--efrac", "0.5", "--threads", "2", "-o", o],
+            0,
+        ),
+        (MERGE, vec![c, "--efrac", "0.5", "-o", o], 2),
+        (MERGE, vec![p, "--efrac", "2", "-o", o], 1),
+    ];
+    for (program, args, code) in cases {
+        let _ = std::fs::remove_file(&out);
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let status = Command::new(program)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(full)
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(code), "{} {args:?}", name_of(program));
+        assert_eq!(out.exists(), code == 0, "{} {args:?}", name_of(program));
+    }
+}
+
 /// Read a little of a child's standard output, close the pipe, and return
 /// its exit code and standard error.
 fn read_a_little_then_close(mut child: Child) -> (Option<i32>, String) {
@@ -899,6 +1033,48 @@ fn a_closed_pipe_ends_quietly_with_status_0() {
             let quiet = args.contains(&"-q");
             assert_eq!(err, if quiet { "" } else { note }, "{args:?}");
         }
+    }
+}
+
+/// `--info` (text and JSON) writes its description like every other output: a reader that
+/// went away ends the run quietly with status 0, a full disk is an I/O error (exit 4).
+#[test]
+fn convert_info_ends_quietly_on_a_closed_pipe_and_fails_on_a_full_disk() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(40, &[]));
+    let p = path_str(&prod);
+    for args in [vec!["--info", p, p], vec!["--info", "--json", p, p]] {
+        let mut child = Command::new(CONVERT)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        drop(child.stdout.take()); // the reader goes away before anything is written
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert_eq!(err, "", "{args:?}");
+        if !Path::new("/dev/full").exists() {
+            continue;
+        }
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = Command::new(CONVERT)
+            .args(&args)
+            .stdin(Stdio::null())
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(4), "{args:?}: {err}");
+        assert_eq!(
+            err, "quirk-convert: error: -: No space left on device (os error 28)\n",
+            "{args:?}"
+        );
     }
 }
 

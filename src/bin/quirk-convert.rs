@@ -1,10 +1,15 @@
 //! quirk-convert: convert event files between LHE, HepMC2, HepMC3 and JSON Lines.
 
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 use anyhow::Context;
 use clap::Parser;
 use quirk_merge::cli;
 use quirk_merge::convert::{self, ConvertOptions};
-use quirk_merge::io::{FloatStyle, Format, WriteOptions};
+use quirk_merge::io::{FloatStyle, Format, Output, WriteOptions};
+use std::io::Write;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -85,14 +90,23 @@ fn main() -> std::process::ExitCode {
 
 fn run(args: Args) -> anyhow::Result<()> {
     if args.info {
+        cli::stdin_at_most_once(args.files.iter().map(String::as_str))?;
+        // Through an Output as every other output: a closed pipe is an I/O error that ends the
+        // run quietly (cli::run), a full disk one that exits 4; println! would panic on both.
+        let mut out = Output::create("-", false)?;
         for path in &args.files {
             let fi = convert::info(path)?;
-            if args.json {
-                println!("{}", serde_json::to_string(&fi)?);
+            let text = if args.json {
+                format!("{}\n", serde_json::to_string(&fi)?)
             } else {
-                println!("{fi}\n");
-            }
+                format!("{fi}\n\n")
+            };
+            // each file's description as soon as it is known
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.flush())
+                .map_err(|e| quirk_merge::Error::io("-", e))?;
         }
+        out.commit()?;
         return Ok(());
     }
     if args.files.len() < 2 {
@@ -103,6 +117,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     }
     let (inputs, output) = args.files.split_at(args.files.len() - 1);
     let output = &output[0];
+    cli::stdin_at_most_once(inputs.iter().map(String::as_str))?;
     let opts = ConvertOptions {
         to: args.to,
         skip: args.skip,
@@ -124,7 +139,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     let summary = convert::convert(inputs, output, &opts)
         .with_context(|| format!("converting into {output}"))?;
     if !args.quiet {
-        eprintln!("quirk-convert: {summary}");
+        cli::stderr_line(format_args!("quirk-convert: {summary}"));
     }
     Ok(())
 }

@@ -1,6 +1,10 @@
 //! quirk-merge: quirk-pair production events in, the quirk signal (thermal
 //! pions + annihilation jets following the diquirk momentum) out as HepMC.
 
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 use clap::Parser;
 use quirk_merge::cli;
 use quirk_merge::io::{FloatStyle, Format, WriteOptions};
@@ -34,7 +38,7 @@ struct Args {
     /// Fraction of the pair's kinetic energy radiated as pions, in [0, 1].
     #[arg(long, value_name = "F", allow_negative_numbers = true)]
     efrac: f64,
-    /// Temperature of the pion spectrum in GeV.
+    /// Temperature of the pion spectrum in GeV, in [0.001, 10].
     #[arg(
         long,
         value_name = "T",
@@ -121,6 +125,11 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
+    cli::stdin_at_most_once(
+        [args.production.as_str()]
+            .into_iter()
+            .chain(args.jets.as_deref()),
+    )?;
     let format = quirk_merge::convert::output_format(&args.output, args.format)?;
     let job = MergeJob {
         production: args.production,
@@ -162,7 +171,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     job.config.validate()?;
     let stats = pipeline::run_merge(&job)?;
     if !args.quiet {
-        eprintln!("quirk-merge: {stats}");
+        cli::stderr_line(format_args!("quirk-merge: {stats}"));
     }
     Ok(())
 }

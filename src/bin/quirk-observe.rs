@@ -1,8 +1,12 @@
 //! quirk-observe: the track observables, dijet selection, yields and plots of
 //! the quirk search, from truth-level event files or Delphes-like text.
 
+// println!/eprintln! panic when the stream cannot be written (a closed pipe, 2>/dev/full):
+// messages go through cli::stderr_line, outputs through io::Output.
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
 use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
-use quirk_merge::cli;
+use quirk_merge::cli::{self, check_number, check_numbers, Bounds};
 use quirk_merge::io::float::{push_f64, push_int, FloatStyle};
 use quirk_merge::io::Output;
 use quirk_merge::observe::analysis::{
@@ -126,12 +130,14 @@ struct PreselArgs {
 }
 
 impl PreselArgs {
-    fn preselection(&self) -> Preselection {
-        Preselection {
+    fn preselection(&self) -> Result<Preselection> {
+        let p = Preselection {
             jet_pt_min: self.presel_jet_pt,
             ystar_max: self.ystar_max,
             mjj_min: self.mjj_min,
-        }
+        };
+        p.validate()?;
+        Ok(p)
     }
 }
 
@@ -216,10 +222,10 @@ struct SelectCmd {
     /// Integrated luminosity in fb^-1
     #[arg(long, default_value_t = 140.0)]
     lumi: f64,
-    /// Background efficiencies of the N_tracks cuts
+    /// Background efficiencies of the N_tracks cuts, each in (0, 1]
     #[arg(long, value_delimiter = ',', default_values_t = [0.02, 0.0005])]
     eff_b: Vec<f64>,
-    /// Fraction of the signal below the upper edge of the window
+    /// Fraction of the signal below the upper edge of the window, in (0, 1]
     #[arg(long, default_value_t = 0.68)]
     fraction: f64,
     /// Also write the table as CSV here (`-`: standard output, instead of the text table)
@@ -239,7 +245,7 @@ struct WindowCmd {
     /// Quirk mass m in GeV
     #[arg(long)]
     mass: f64,
-    /// Fraction of the signal below the upper edge
+    /// Fraction of the signal below the upper edge, in (0, 1]
     #[arg(long, default_value_t = 0.68)]
     fraction: f64,
     #[command(flatten)]
@@ -337,7 +343,7 @@ fn main() {
         Ok(()) => 0,
         Err(e) if e.is_broken_pipe() => 0,
         Err(e) => {
-            eprintln!("quirk-observe: {e}");
+            cli::stderr_line(format_args!("quirk-observe: {e}"));
             e.exit_code()
         }
     };
@@ -352,19 +358,39 @@ fn samples(m: Option<&ArgMatches>, id: &str) -> Vec<Vec<String>> {
         .unwrap_or_default()
 }
 
+/// Every file of the samples, for [`cli::stdin_at_most_once`].
+fn all_files<'a>(samples: &'a [&'a [Vec<String>]]) -> impl Iterator<Item = &'a str> {
+    samples
+        .iter()
+        .flat_map(|s| s.iter().flatten().map(String::as_str))
+}
+
 fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
     match cli.command {
-        Command::Observe(c) => observe(c),
-        Command::Join(c) => join(c),
+        Command::Observe(c) => {
+            cli::stdin_at_most_once(c.inputs.iter().map(String::as_str))?;
+            observe(c)
+        }
+        Command::Join(c) => {
+            cli::stdin_at_most_once(c.inputs.iter().map(String::as_str))?;
+            join(c)
+        }
         Command::Jets(c) => jets(c),
         Command::Select(c) => {
             let m = matches.subcommand_matches("select");
-            select(c, &samples(m, "signal"), &samples(m, "background"))
+            let (signal, background) = (samples(m, "signal"), samples(m, "background"));
+            cli::stdin_at_most_once(all_files(&[&signal, &background]))?;
+            select(c, &signal, &background)
         }
-        Command::Window(c) => window(c),
+        Command::Window(c) => {
+            cli::stdin_at_most_once(c.signal.iter().map(String::as_str))?;
+            window(c)
+        }
         Command::Plot(c) => {
             let m = matches.subcommand_matches("plot");
-            plot(c, &samples(m, "signal"), &samples(m, "background"))
+            let (signal, background) = (samples(m, "signal"), samples(m, "background"));
+            cli::stdin_at_most_once(all_files(&[&signal, &background]))?;
+            plot(c, &signal, &background)
         }
         Command::Model(c) => model(c),
     }
@@ -379,6 +405,9 @@ fn write_text(path: &str, text: &str) -> Result<()> {
 
 fn observe(c: ObserveCmd) -> Result<()> {
     let options = c.observe.options()?;
+    if let Some(x) = c.xsec {
+        check_number("--xsec", x, Bounds::Positive, "pb")?;
+    }
     // The events [first, end) of all inputs together that this run observes.
     let (first, count) = quirk_merge::convert::select_range_counted(
         &c.inputs,
@@ -417,12 +446,12 @@ fn observe(c: ObserveCmd) -> Result<()> {
     }
     writer.finish()?.commit()?;
     if let Some((i, k)) = c.chunk {
-        eprintln!(
+        cli::stderr_line(format_args!(
             "quirk-observe: chunk {i}/{k}: events {}..{} of the inputs, {n} observed -> {}",
             first + 1,
             first + n,
             c.output
-        );
+        ));
         if n != end - first {
             return Err(Error::Usage(format!(
                 "chunk {i}/{k}: expected {} events, the inputs gave {n} (did a file change since it was counted?)",
@@ -430,7 +459,7 @@ fn observe(c: ObserveCmd) -> Result<()> {
             )));
         }
     } else if c.output != "-" {
-        eprintln!("quirk-observe: {n} events -> {}", c.output);
+        cli::stderr_line(format_args!("quirk-observe: {n} events -> {}", c.output));
     }
     Ok(())
 }
@@ -456,12 +485,12 @@ fn join(c: JoinCmd) -> Result<()> {
     }
     writer.finish()?.commit()?;
     let parts: Vec<String> = per_file.iter().map(|r| r.to_string()).collect();
-    eprintln!(
+    cli::stderr_line(format_args!(
         "quirk-observe: joined {} files ({} rows) -> {total} rows in {}",
         c.inputs.len(),
         parts.join(" + "),
         c.output
-    );
+    ));
     Ok(())
 }
 
@@ -490,6 +519,7 @@ fn jets(c: JetsCmd) -> Result<()> {
         ..ObserveOptions::default()
     };
     options.validate()?;
+    check_number("--ptmin", c.ptmin, Bounds::NonNegative, "GeV")?;
     let mut source = EventSource::open(&c.input)?;
     let mut out = Output::create(&c.output, false)?;
     let mut inputs = EventInputs::new();
@@ -586,9 +616,20 @@ fn specs(
 }
 
 fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
+    check_numbers("--mass", &c.mass, Bounds::Positive, "GeV")?;
+    check_numbers("--signal-xsec", &c.signal_xsec, Bounds::Positive, "pb")?;
+    check_numbers(
+        "--background-xsec",
+        &c.background_xsec,
+        Bounds::Positive,
+        "pb",
+    )?;
+    check_number("--lumi", c.lumi, Bounds::Positive, "fb^-1")?;
+    check_numbers("--eff-b", &c.eff_b, Bounds::LeftOpen(0.0, 1.0), "")?;
+    check_number("--fraction", c.fraction, Bounds::LeftOpen(0.0, 1.0), "")?;
     let config = SelectConfig {
         observe: c.observe.options()?,
-        preselection: c.presel.preselection(),
+        preselection: c.presel.preselection()?,
         lumi_fb: c.lumi,
         efficiencies: c.eff_b.clone(),
         window_fraction: c.fraction,
@@ -623,25 +664,33 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
 }
 
 fn window(c: WindowCmd) -> Result<()> {
+    check_number("--mass", c.mass, Bounds::Positive, "GeV")?;
+    check_number("--fraction", c.fraction, Bounds::LeftOpen(0.0, 1.0), "")?;
     let config = SelectConfig {
         observe: c.observe.options()?,
-        preselection: c.presel.preselection(),
+        preselection: c.presel.preselection()?,
         window_fraction: c.fraction,
         ..SelectConfig::default()
     };
     let sample = analysis::read_signal(&SampleSpec::of_files(&c.signal), &config, false)?;
     let w = analysis::signal_window(&sample, c.mass, c.fraction)?;
-    eprintln!(
+    cli::stderr_line(format_args!(
         "quirk-observe: {} preselected of {} events; {}% below {} GeV",
         sample.selected.len(),
         sample.totals.events,
         c.fraction * 100.0,
         w.hi
-    );
+    ));
     write_text("-", &format!("{}:{}\n", w.lo, w.hi))
 }
 
 fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
+    check_numbers(
+        "--background-xsec",
+        &c.background_xsec,
+        Bounds::Positive,
+        "pb",
+    )?;
     let cuts = match (c.cuts, c.window) {
         (CutsArg::None, _) => PlotCuts::None,
         (CutsArg::Preselection, _) => PlotCuts::Preselection,
@@ -652,7 +701,7 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
     };
     let config = PlotConfig {
         observe: c.observe.options()?,
-        preselection: c.presel.preselection(),
+        preselection: c.presel.preselection()?,
         cuts,
         bins: c.bins.max(1),
     };
@@ -678,27 +727,26 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
     }
     let path = format!("{}/histograms.csv", c.output.trim_end_matches('/'));
     write_text(&path, &table)?;
-    eprintln!(
+    cli::stderr_line(format_args!(
         "quirk-observe: {} plots and histograms.csv in {}",
         plots.len(),
         c.output
-    );
+    ));
     Ok(())
 }
 
 fn model(c: ModelCmd) -> Result<()> {
+    check_numbers("--masses", &c.masses, Bounds::Positive, "GeV")?;
+    check_numbers("--lambdas", &c.lambdas, Bounds::Positive, "GeV")?;
+    check_numbers("--efrac", &c.efrac, Bounds::Closed(0.0, 1.0), "")?;
+    if let Some(e) = c.ekin {
+        check_number("--ekin", e, Bounds::NonNegative, "GeV")?;
+    }
+    check_number("--ekin-over-m", c.ekin_over_m, Bounds::NonNegative, "")?;
     let mut points = Vec::new();
     for &m in &c.masses {
         for &l in &c.lambdas {
-            if !(m > 0.0 && l > 0.0) {
-                return Err(Error::Usage(format!(
-                    "masses and scales must be positive, got m = {m}, Lambda' = {l}"
-                )));
-            }
             for &f in &c.efrac {
-                if !(0.0..=1.0).contains(&f) {
-                    return Err(Error::Usage(format!("E_frac must lie in [0, 1], got {f}")));
-                }
                 let e_kin = c.ekin.unwrap_or(c.ekin_over_m * m);
                 points.push(ModelPoint::new(m, l, e_kin, f));
             }
