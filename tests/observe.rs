@@ -1155,6 +1155,86 @@ fn binary_refuses_option_values_that_are_not_meaningful() {
     }
 }
 
+/// One NaN event weight is refused by window, plot and select alike, naming the file and the
+/// row (observables CSV) or the event (event file); it made window print a wrong region and
+/// plot write empty histograms, with exit 0.
+#[test]
+fn binary_refuses_a_nan_event_weight_in_window_plot_and_select() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("sig.csv"), 12, 40, 31);
+    write_sample(&d.join("bkg.csv"), 12, 10, 32);
+    let (sig, bkg) = (d.join("sig_obs.csv"), d.join("bkg_obs.csv"));
+    observe_to(&[path_str(&d.join("sig.csv")), "--xsec", "0.5"], &sig);
+    observe_to(&[path_str(&d.join("bkg.csv")), "--xsec", "1000"], &bkg);
+    // the observables CSV with the weight of its 5th row (line 6) set to nan
+    let text = std::fs::read_to_string(&sig).unwrap();
+    let col = text
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "weight")
+        .unwrap();
+    let mut edited = String::new();
+    for (k, line) in text.lines().enumerate() {
+        let mut fields: Vec<&str> = line.split(',').collect();
+        if k == 5 {
+            fields[col] = "nan";
+        }
+        edited.push_str(&fields.join(","));
+        edited.push('\n');
+    }
+    let nan_csv = d.join("sig_nan.csv");
+    std::fs::write(&nan_csv, edited).unwrap();
+    // the particle table with a weight column, event 3's weight nan
+    let table = std::fs::read_to_string(d.join("sig.csv")).unwrap();
+    let mut weighted = String::new();
+    for (k, line) in table.lines().enumerate() {
+        weighted.push_str(line);
+        weighted.push_str(match (k, line.split(',').next()) {
+            (0, _) => ",weight\n",
+            (_, Some("3")) => ",nan\n",
+            _ => ",1\n",
+        });
+    }
+    let nan_events = d.join("sig_nan_events.csv");
+    std::fs::write(&nan_events, weighted).unwrap();
+    let b = path_str(&bkg);
+    for (input, place) in [
+        (path_str(&nan_csv), ":6 (event 5)"),
+        (path_str(&nan_events), " (event 3)"),
+    ] {
+        let says = format!(
+            "quirk-observe: {input}{place}: the event weight is NaN: the sample is normalised by its sum of weights, so every weight must be a finite number\n"
+        );
+        let plots = d.join("plots");
+        let plots = path_str(&plots);
+        let runs: [Vec<&str>; 4] = [
+            vec!["window", input, "--mass", "1000"],
+            vec!["plot", "--signal", input, "--background", b, "-o", plots],
+            vec!["plot", "--background", input, "-o", plots],
+            vec![
+                "select",
+                "--signal",
+                input,
+                "--window",
+                "1900:3500",
+                "--background",
+                b,
+            ],
+        ];
+        for args in runs {
+            let r = bin().args(&args).output().unwrap();
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+            assert_eq!(err, says, "{args:?}");
+            assert!(r.stdout.is_empty(), "{args:?}");
+        }
+        assert!(!d.join("plots").join("histograms.csv").exists());
+    }
+}
+
 /// Standard input given twice, in one sample or in two, is a usage error before anything is
 /// read (the second reader would get the middle of the stream).
 #[test]

@@ -135,6 +135,14 @@ fn read_sample(
     for path in &spec.paths {
         let mut reader = SampleReader::open(path, observe)?;
         while reader.read(&mut o)? {
+            // One NaN (or infinite) weight makes every normalised number of the sample NaN:
+            // the 68% window came out wrong and the histograms empty, silently.
+            if !o.weight.is_finite() {
+                return Err(reader.error(format!(
+                    "the event weight is {}: the sample is normalised by its sum of weights, so every weight must be a finite number",
+                    o.weight
+                )));
+            }
             totals.add(&o);
             f(&o);
         }

@@ -193,6 +193,12 @@ impl<R: BufRead> ObservablesReader<R> {
         })
     }
 
+    /// A bad-input error (exit 2) about the row last read, naming the file, its line and the
+    /// row number (as `event N`).
+    pub fn error(&self, message: impl Into<String>) -> Error {
+        self.lines.error(message)
+    }
+
     /// Read the next row into `out`; `false` at the end of input.
     pub fn read(&mut self, out: &mut Observables) -> Result<bool> {
         loop {

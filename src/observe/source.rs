@@ -339,6 +339,22 @@ impl SampleReader {
         self.cross_section_pb
     }
 
+    /// A bad-input error (exit 2) about the event last read: the CSV's line and row, or the
+    /// event's position in an event file (`file (event N)`).
+    pub fn error(&self, message: impl Into<String>) -> Error {
+        match &self.inner {
+            SampleInner::Table(reader) => reader.error(message),
+            SampleInner::Events(source, ..) => Error::Parse {
+                pos: crate::error::Position {
+                    source: self.name.as_str().into(),
+                    line: 0,
+                    event: source.count,
+                },
+                message: message.into(),
+            },
+        }
+    }
+
     /// Read the next event's observables; `false` at the end.
     pub fn read(&mut self, out: &mut Observables) -> Result<bool> {
         match &mut self.inner {
