@@ -16,6 +16,10 @@ pub struct MergeJob {
     pub jets: Option<String>,
     /// Start again at the first jets event when the jets file ends.
     pub recycle_jets: bool,
+    /// With `recycle_jets`: the most jets particles kept in memory to recycle them without
+    /// reading the file again ([`JETS_CACHE_PARTICLES`] normally). A jets file with more is
+    /// read again from the start each time it runs out; the output does not depend on it.
+    pub jets_cache_particles: usize,
     /// Output file (`-`: standard output).
     pub output: String,
     /// Output format.
@@ -45,8 +49,9 @@ pub struct MergeJob {
 
 /// Jets events in order, optionally starting over at the end. While the file
 /// is read the first time its events are also kept in memory (up to
-/// [`JETS_CACHE_PARTICLES`] particles in all), so recycling a small jets file
-/// does not parse it again.
+/// [`MergeJob::jets_cache_particles`] particles in all), so recycling a small
+/// jets file does not parse it again; a larger one is read again from the
+/// start each time it runs out, so memory does not grow with the jets file.
 struct JetsSource {
     path: String,
     reader: AnyReader,
@@ -56,13 +61,18 @@ struct JetsSource {
     /// Shared with the items that use them: recycling copies no event.
     cache: Option<Vec<Arc<Event>>>,
     cached_particles: usize,
+    cache_limit: usize,
 }
 
-/// Largest number of particles kept in memory for recycling (about 300 MB).
-pub const JETS_CACHE_PARTICLES: usize = 2_000_000;
+/// Largest number of jets particles kept in memory for recycling: about 30 MB, at the
+/// 191 bytes a cached particle takes with its share of vertices and event (HepMC2 jets
+/// events, measured as peak RSS with `/usr/bin/time -v`; 177 bytes from HepMC3, 139 from
+/// LHE), well inside the 64 MB the tools aim at. The 50-event jets fixture (39 000
+/// particles) fits many times over.
+pub const JETS_CACHE_PARTICLES: usize = 160_000;
 
 impl JetsSource {
-    fn open(path: &str, recycle: bool) -> Result<Self> {
+    fn open(path: &str, recycle: bool, cache_limit: usize) -> Result<Self> {
         Ok(JetsSource {
             path: path.to_string(),
             reader: io::open_reader(path)?,
@@ -71,6 +81,7 @@ impl JetsSource {
             count: None,
             cache: recycle.then(Vec::new),
             cached_particles: 0,
+            cache_limit,
         })
     }
 
@@ -90,6 +101,12 @@ impl JetsSource {
         }
         let mut ev = Event::new();
         if target < self.position {
+            if self.path == "-" {
+                return Err(Error::Usage(format!(
+                    "-: the jets events on standard input hold more than {} particles, too many to keep in memory for --recycle-jets, and standard input cannot be read again: give the jets as a file",
+                    self.cache_limit
+                )));
+            }
             self.reader = io::open_reader(&self.path)?;
             self.position = 0;
         }
@@ -117,7 +134,7 @@ impl JetsSource {
             if self.count.is_none() {
                 if let Some(cache) = self.cache.as_mut() {
                     self.cached_particles += ev.particles.len();
-                    if self.cached_particles > JETS_CACHE_PARTICLES {
+                    if self.cached_particles > self.cache_limit {
                         self.cache = None;
                     } else {
                         let shared = Arc::new(std::mem::take(&mut ev));
@@ -212,7 +229,11 @@ fn start(job: &MergeJob) -> Result<Start> {
     let merger = Merger::new(job.config)?;
     let reader = io::open_reader(&job.production)?;
     let jets = match &job.jets {
-        Some(p) => Some(JetsSource::open(p, job.recycle_jets)?),
+        Some(p) => Some(JetsSource::open(
+            p,
+            job.recycle_jets,
+            job.jets_cache_particles,
+        )?),
         None => None,
     };
     Ok(Start {

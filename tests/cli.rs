@@ -976,6 +976,83 @@ fn an_unwritable_standard_error_changes_no_exit_code() {
     }
 }
 
+/// Run to the end and return the peak resident memory in kB (VmHWM, sampled from /proc
+/// while the child runs: it only grows, so the last sample is the peak once the run has
+/// gone past it); `None` where /proc does not give it.
+fn peak_rss_kb(program: &str, args: &[&str]) -> Option<u64> {
+    let mut child = Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let status = format!("/proc/{}/status", child.id());
+    let mut peak = None;
+    while child.try_wait().expect("wait").is_none() {
+        let hwm = std::fs::read_to_string(&status).ok().and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        });
+        peak = hwm.or(peak);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(child.wait().unwrap().success(), "{args:?}");
+    peak
+}
+
+/// `--recycle-jets` keeps jets events in memory only up to JETS_CACHE_PARTICLES (about
+/// 30 MB): a jets file of 400 events (312 000 particles, 43 MB of HepMC2) took 60 MB more
+/// than the same run without recycling; now at most the cache's 30 MB.
+#[test]
+fn recycled_jets_use_bounded_memory() {
+    if !Path::new("/proc/self/status").exists() {
+        eprintln!("no /proc: memory not measured");
+        return;
+    }
+    let dir = tempdir();
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let mut text = String::new();
+    flate2::read::MultiGzDecoder::new(
+        std::fs::File::open(fixtures.join("scalar_m2000_gg.hepmc2.gz")).unwrap(),
+    )
+    .read_to_string(&mut text)
+    .unwrap();
+    let first = text.find("\nE ").unwrap() + 1;
+    let end = text.find("HepMC::IO_GenEvent-END").unwrap();
+    let mut jets = String::with_capacity(8 * text.len());
+    jets.push_str(&text[..first]);
+    for _ in 0..8 {
+        jets.push_str(&text[first..end]); // 8 x 50 events
+    }
+    jets.push_str(&text[end..]);
+    let jets = file(dir.path(), "jets.hepmc2", jets);
+    let prod = fixtures.join("quirk_pairs_m1000.lhe");
+    let base = [
+        path_str(&prod),
+        "--jets",
+        path_str(&jets),
+        "--efrac",
+        "0.01",
+        "-n",
+        "400",
+        "-q",
+        "-o",
+        "/dev/null",
+    ];
+    let Some(plain) = peak_rss_kb(MERGE, &base) else {
+        eprintln!("no VmHWM in /proc: memory not measured");
+        return;
+    };
+    let recycled = peak_rss_kb(MERGE, &[&base[..], &["--recycle-jets"]].concat()).unwrap();
+    let extra_mb = recycled.saturating_sub(plain) as f64 / 1024.0;
+    assert!(
+        extra_mb < 40.0,
+        "--recycle-jets took {extra_mb:.1} MB more ({recycled} kB against {plain} kB)"
+    );
+}
+
 /// Read a little of a child's standard output, close the pipe, and return
 /// its exit code and standard error.
 fn read_a_little_then_close(mut child: Child) -> (Option<i32>, String) {

@@ -48,6 +48,7 @@ fn job(
         production: production.into(),
         jets: None,
         recycle_jets: false,
+        jets_cache_particles: quirk_merge::pipeline::JETS_CACHE_PARTICLES,
         output: output.into(),
         format,
         write: Default::default(),
@@ -116,6 +117,65 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
             );
         }
     }
+}
+
+/// `--recycle-jets` keeps the jets events in memory up to a number of particles
+/// (`MergeJob::jets_cache_particles`); a jets file with more is read again from the start
+/// each time it runs out. Both ways give the same bytes, on any thread count and chunking:
+/// here 5 jets events of 779 particles each for 23 production events (4 wraps), kept
+/// whole, dropped after 2 events, or never kept.
+#[test]
+fn recycled_jets_give_the_same_bytes_cached_or_read_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let prod = production_lhe(dir.path(), 23);
+    let mut jets_text = String::new();
+    let mut events = 0;
+    for line in fixture_text("scalar_m2000_gg.hepmc2.gz").lines() {
+        if line.starts_with("E ") {
+            events += 1;
+        }
+        if events <= 5 || line.starts_with("HepMC::IO_GenEvent-END") {
+            jets_text.push_str(line);
+            jets_text.push('\n');
+        }
+    }
+    let jets = dir.path().join("jets.hepmc2");
+    std::fs::write(&jets, jets_text).unwrap();
+    let run = |name: &str, cache: usize, threads: usize, chunk: Option<(u64, u64)>| {
+        let out = dir.path().join(name);
+        let mut j = job(&prod, out.to_str().unwrap(), Format::HepMC2, threads, chunk);
+        j.jets = Some(jets.to_str().unwrap().into());
+        j.recycle_jets = true;
+        j.jets_cache_particles = cache;
+        run_merge(&j).unwrap();
+        out.to_str().unwrap().to_string()
+    };
+    let reference = read(Path::new(&run("cached.hepmc2", 1_000_000, 1, None)));
+    for (cache, threads) in [(0, 1), (1500, 1), (0, 2), (1500, 3)] {
+        let p = run(&format!("c{cache}t{threads}.hepmc2"), cache, threads, None);
+        assert!(
+            read(Path::new(&p)) == reference,
+            "a cache of {cache} particles on {threads} threads differs from the whole cache"
+        );
+    }
+    // chunks start past the end of the jets file before its length is known
+    let parts: Vec<String> = (1..=3)
+        .map(|i| run(&format!("part{i}.hepmc2"), 0, 1, Some((i, 3))))
+        .collect();
+    let joined = dir.path().join("joined.hepmc2");
+    convert::convert(
+        &parts,
+        joined.to_str().unwrap(),
+        &ConvertOptions {
+            to: Some(Format::HepMC2),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        read(&joined) == reference,
+        "chunks without the cache differ"
+    );
 }
 
 /// Convert `input` to `to` on one thread and on each of `threads`, asserting

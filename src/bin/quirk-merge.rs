@@ -135,6 +135,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         production: args.production,
         jets: args.jets,
         recycle_jets: args.recycle_jets,
+        jets_cache_particles: pipeline::JETS_CACHE_PARTICLES,
         output: args.output,
         format,
         write: WriteOptions {
