@@ -181,7 +181,7 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
                 summary.skipped += 1;
                 continue;
             }
-            update_run(&mut run, reader.run_info(), path)?;
+            update_run(&mut run, reader.run_info(), path, reader.names_change())?;
             prepare_event(&mut event, combined_xs, opts.renumber, summary.written);
             if writer.is_none() {
                 let out = Output::create(output, opts.gzip)?;
@@ -318,7 +318,12 @@ fn convert_parallel(
                 continue;
             }
             let before = run.as_ref().map(|x| x.weight_names.len());
-            update_run(&mut run, r.run_info(), &inputs[input_index])?;
+            update_run(
+                &mut run,
+                r.run_info(),
+                &inputs[input_index],
+                r.names_change(),
+            )?;
             let after = run.as_ref().map(|x| x.weight_names.len());
             if current.is_none() || before != after {
                 current = Some(Arc::new(run.clone().unwrap_or_default()));
@@ -422,8 +427,16 @@ pub fn joined_run(inputs: &[String]) -> Result<JoinedRun> {
 }
 
 /// Keep the run information of the first input; HepMC2 learns weight names
-/// from its events, so names that extend the known ones are taken up.
-fn update_run(run: &mut Option<RunInfo>, this_run: &RunInfo, path: &str) -> Result<()> {
+/// from its events, so names that extend the known ones are taken up. Other
+/// names are refused: where the reader's names changed at this event
+/// (`change`: the names before it, and where), as bad input there; else
+/// (another input's names) as a join that cannot be made.
+fn update_run(
+    run: &mut Option<RunInfo>,
+    this_run: &RunInfo,
+    path: &str,
+    change: Option<(&[String], crate::error::Position)>,
+) -> Result<()> {
     match run {
         None => *run = Some(this_run.clone()),
         Some(r) => {
@@ -432,6 +445,14 @@ fn update_run(run: &mut Option<RunInfo>, this_run: &RunInfo, path: &str) -> Resu
                 if new.len() > known.len() && new[..known.len()] == known[..] {
                     r.weight_names = new.clone();
                 } else if !(known.len() > new.len() && known[..new.len()] == new[..]) {
+                    if let Some((before, pos)) = change {
+                        return Err(Error::Parse {
+                            pos,
+                            message: format!(
+                                "the weight names changed from {before:?} to {new:?} at this event: the events written before it have {known:?}, and one output cannot name its weights both ways"
+                            ),
+                        });
+                    }
                     return Err(Error::Usage(format!(
                         "{path}: its weight names {new:?} differ from those of the first input {known:?}; cannot join them into one file"
                     )));

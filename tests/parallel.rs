@@ -711,6 +711,94 @@ fn convert_in_pieces_fails_as_the_sequential_conversion() {
     }
 }
 
+/// Weight names that change within one input (HepMC2: an `N` line naming
+/// another weight at event 3; HepMC3: a `W` line between events 20 and 21)
+/// are bad input, named by file, line and event (exit 2), the same in
+/// pieces; inputs whose names differ from the first input's are the usage
+/// error of a join (exit 1). (A change within one input was reported as a
+/// join of inputs, exit 1, without line or event.)
+#[test]
+fn weight_names_that_change_within_an_input_are_named_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let line_of =
+        |text: &str, what: &str| text[..text.find(what).unwrap()].matches('\n').count() + 1;
+    let renamed = |from: usize| {
+        edited_hepmc2(move |e, l| {
+            Some(if e >= from && l.starts_with("N ") {
+                "N 1 \"Other\"".to_string()
+            } else {
+                l.to_string()
+            })
+        })
+    };
+    let at3 = renamed(3);
+    let h2 = write("renamed.hepmc2", &at3);
+    let plain = write("plain.hepmc2", &renamed(usize::MAX));
+    let h3 = dir.path().join("plain.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&plain),
+        h3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let h3 = std::fs::read_to_string(&h3).unwrap();
+    let e21 = h3.match_indices("\nE ").nth(20).unwrap().0 + 1;
+    let h3 = format!("{}W Other\n{}", &h3[..e21], &h3[e21..]);
+    let h3_path = write("renamed.hepmc3", &h3);
+    let change = "the weight names changed from [\"0\"] to [\"Other\"] at this event: the events written before it have [\"0\"], and one output cannot name its weights both ways";
+    for (input, expected) in [
+        (
+            &h2,
+            format!(
+                "{h2}:{} (event 3): {change}",
+                line_of(&at3, "N 1 \"Other\"")
+            ),
+        ),
+        (
+            &h3_path,
+            format!("{h3_path}:{} (event 21): {change}", line_of(&h3, "W Other")),
+        ),
+    ] {
+        for to in [Format::HepMC2, Format::HepMC3] {
+            let opts = ConvertOptions {
+                to: Some(to),
+                ..Default::default()
+            };
+            let e = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts)
+                .unwrap_err();
+            assert!(e.ends_with(&expected), "{e}\nexpected {expected}");
+            let out = dir.path().join("out");
+            let e = convert::convert(std::slice::from_ref(input), out.to_str().unwrap(), &opts)
+                .unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{e}");
+        }
+    }
+    // two inputs, the second named otherwise from its first event on: a join refused
+    let other = write("other.hepmc2", &renamed(1));
+    let inputs = [plain, other.clone()];
+    let opts = ConvertOptions {
+        to: Some(Format::HepMC3),
+        ..Default::default()
+    };
+    let e = convert_in_pieces(dir.path(), &inputs, "out", &opts).unwrap_err();
+    assert_eq!(
+        e,
+        format!("{other}: its weight names [\"Other\"] differ from those of the first input [\"0\"]; cannot join them into one file")
+    );
+    let out = dir.path().join("out");
+    assert_eq!(
+        convert::convert(&inputs, out.to_str().unwrap(), &opts)
+            .unwrap_err()
+            .exit_code(),
+        1
+    );
+}
+
 /// Every HepMC2, HepMC3 and LHE file of the corpus, real and hostile: converted in
 /// pieces of one event and of a few kB, the bytes or the error of the
 /// sequential run.

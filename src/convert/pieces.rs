@@ -161,7 +161,7 @@ impl Pieces<'_> {
                     // what the sequential conversion does for every event (a no-op
                     // when the names are those already known)
                     let mut run = at.known.run.as_deref().cloned();
-                    update_run(&mut run, reader.run_info(), path)?;
+                    update_run(&mut run, reader.run_info(), path, reader.names_change())?;
                     if run.as_ref() != at.known.run.as_deref() {
                         at.version += 1;
                         at.known = Arc::new(Known {

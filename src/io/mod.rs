@@ -150,6 +150,17 @@ impl Fragments {
         }
     }
 
+    /// When the event last read changed the weight names in force: the
+    /// names before it and where (see [`hepmc2::Reader::names_change`],
+    /// [`hepmc3::Reader::names_change`]; `None` for LHE).
+    pub fn names_change(&self) -> Option<(&[String], crate::error::Position)> {
+        match self {
+            Fragments::HepMC2(r) => r.names_change(),
+            Fragments::Lhe(_) => None,
+            Fragments::HepMC3(r) => r.names_change(),
+        }
+    }
+
     /// Changes whenever the weights known to the reader change.
     pub fn names_generation(&self) -> u64 {
         match self {
@@ -273,6 +284,16 @@ impl AnyReader {
             ReaderKind::Lhe(r) => r.run_info(),
             ReaderKind::HepMC2(r) => r.run_info(),
             ReaderKind::HepMC3(r) => r.run_info(),
+        }
+    }
+
+    /// When the event last read changed the weight names in force: the
+    /// names before it and where (see [`Fragments::names_change`]).
+    pub fn names_change(&self) -> Option<(&[String], crate::error::Position)> {
+        match &self.kind {
+            ReaderKind::Lhe(_) => None,
+            ReaderKind::HepMC2(r) => r.names_change(),
+            ReaderKind::HepMC3(r) => r.names_change(),
         }
     }
 

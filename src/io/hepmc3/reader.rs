@@ -54,6 +54,14 @@ pub struct Reader<R> {
     ws_names: Option<Vec<String>>,
     /// Changes of the run information and listing state (see [`Reader::names_generation`]).
     generation: u64,
+    /// Weight names that run information between events replaced, and the
+    /// `W` line that did: for the next event, then (`names_change_read`) for
+    /// the event last read (see [`Reader::names_change`]).
+    names_change: Option<(Vec<String>, u64)>,
+    names_change_read: bool,
+    /// A change from a [`Snapshot`], its line counted back from where the
+    /// next piece starts (set by [`Reader::reset_fragment`]).
+    names_change_behind: Option<(Vec<String>, u64)>,
 }
 
 /// The state of a [`Reader`] between two events ([`Reader::snapshot`]).
@@ -62,6 +70,11 @@ pub struct Snapshot {
     run: RunInfo,
     after_footer: bool,
     ws_names: Option<Vec<String>>,
+    /// A change of the weight names for the next event (run lines read
+    /// after the last one), its `W` line given as the number of lines read
+    /// after it: the line numbers of a piece are known for certain only
+    /// where the next piece starts.
+    names_change: Option<(Vec<String>, u64)>,
 }
 
 impl Reader<std::io::Empty> {
@@ -77,6 +90,9 @@ impl Reader<std::io::Empty> {
             failed: false,
             ws_names: snapshot.ws_names.clone(),
             generation: 0,
+            names_change: None,
+            names_change_read: false,
+            names_change_behind: snapshot.names_change.clone(),
         }
     }
 }
@@ -94,6 +110,9 @@ impl<R: BufRead> Reader<R> {
             failed: false,
             ws_names: None,
             generation: 0,
+            names_change: None,
+            names_change_read: false,
+            names_change_behind: None,
         };
         reader.read_header()?;
         reader.read_run_info(false)?;
@@ -106,7 +125,34 @@ impl<R: BufRead> Reader<R> {
             run: self.run.clone(),
             after_footer: self.after_footer,
             ws_names: self.ws_names.clone(),
+            names_change: self
+                .names_change
+                .as_ref()
+                .filter(|_| !self.names_change_read)
+                .map(|(before, line)| {
+                    (
+                        before.clone(),
+                        self.lines.lines_consumed().saturating_sub(*line),
+                    )
+                }),
         }
+    }
+
+    /// When run information before the event last read replaced weight
+    /// names (a `W` line between events naming other weights than those in
+    /// force): those names and where the change is (the `W` line, the
+    /// event). Names given where there were none are no change.
+    pub fn names_change(&self) -> Option<(&[String], Position)> {
+        let (before, line) = self
+            .names_change
+            .as_ref()
+            .filter(|_| self.names_change_read)?;
+        let pos = Position {
+            source: self.lines.source().clone(),
+            line: *line,
+            event: self.events,
+        };
+        Some((before.as_slice(), pos))
     }
 
     /// Grows whenever the run information or the listing state change (run
@@ -137,6 +183,9 @@ impl<R: BufRead> Reader<R> {
     /// between events, `events` events into the input. Lines and events are
     /// numbered as in the whole input.
     pub fn reset_fragment(&mut self, fragment: crate::io::text::Fragment, events: u64) {
+        if let Some((before, behind)) = self.names_change_behind.take() {
+            self.names_change = Some((before, fragment.line.saturating_sub(behind)));
+        }
         self.lines.reset_fragment(fragment);
         self.lines.event = events;
         self.events = events;
@@ -168,9 +217,14 @@ impl<R: BufRead> Reader<R> {
                 .lines
                 .error("no more events: reading stopped at an earlier error"));
         }
+        if std::mem::take(&mut self.names_change_read) {
+            self.names_change = None;
+        }
         let result = self.read_event_inner(event);
-        if result.is_err() {
-            self.failed = true;
+        match result {
+            Ok(true) => self.names_change_read = self.names_change.is_some(),
+            Ok(false) => {}
+            Err(_) => self.failed = true,
         }
         result
     }
@@ -212,6 +266,8 @@ impl<R: BufRead> Reader<R> {
     /// `fresh`: these lines start a new run-information block that replaces the current one.
     fn read_run_info(&mut self, fresh: bool) -> Result<()> {
         let mut fresh = fresh;
+        // the names in force before this block replaced the run information
+        let mut replaced: Option<Vec<String>> = None;
         while self.lines.next_line()?.is_some() {
             let line = self.lines.current();
             if line.trim_ascii().is_empty() {
@@ -225,6 +281,7 @@ impl<R: BufRead> Reader<R> {
             self.generation += 1;
             if fresh {
                 let version = std::mem::take(&mut self.run.format_version);
+                replaced = Some(std::mem::take(&mut self.run.weight_names));
                 self.run = RunInfo {
                     format_version: version,
                     ..RunInfo::default()
@@ -245,6 +302,14 @@ impl<R: BufRead> Reader<R> {
                     {
                         self.ws_names =
                             Some(names.split_whitespace().map(str::to_string).collect());
+                    }
+                    if let Some(before) = replaced.as_ref() {
+                        if !before.is_empty()
+                            && *before != self.run.weight_names
+                            && self.names_change.is_none()
+                        {
+                            self.names_change = Some((before.clone(), self.lines.line_number()));
+                        }
                     }
                 }
                 Some(b'T') => {
