@@ -296,6 +296,8 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
                     run = reader.run_info().clone();
                     let o = Output::create(&job.output, false)?;
                     writer = Some(AnyWriter::new(o, job.format, job.write)?);
+                } else if grew(&run, reader.run_info()) {
+                    run = reader.run_info().clone();
                 }
                 if let Some(w) = writer.as_mut() {
                     w.write_event(&out, &run)?;
@@ -318,6 +320,13 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     };
     w.finish(&run)?;
     Ok(stats)
+}
+
+/// The production reader met weight names after those of `run` (LHE
+/// weight ids first met in the middle of the file): the events written from
+/// now on carry them, named.
+fn grew(run: &RunInfo, now: &RunInfo) -> bool {
+    now.weight_names.len() > run.weight_names.len()
 }
 
 /// The parallel merge: this thread reads production (and jets) events, the
@@ -361,9 +370,10 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                         Some(j) => Some(j.event_for(i)?),
                         None => None,
                     };
-                    let r = run
-                        .get_or_insert_with(|| std::sync::Arc::new(reader.run_info().clone()))
-                        .clone();
+                    if run.as_deref().is_none_or(|r| grew(r, reader.run_info())) {
+                        run = Some(std::sync::Arc::new(reader.run_info().clone()));
+                    }
+                    let r = run.clone().unwrap_or_default();
                     progress.update(reader.bytes_read(), processed);
                     return Ok(Some(ordered::Item {
                         index: i,
@@ -525,7 +535,7 @@ pub(crate) mod ordered {
             local: &mut Self::Local,
             chunk: &mut Self::Chunk,
             ctx: &Self::Ctx,
-            emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+            emit: &mut dyn FnMut(&Event, &Arc<RunInfo>) -> Result<()>,
         ) -> (Self::Ctx, Result<()>);
         /// A chunk parsed in `assumed` left `after` (`ok`: without an error);
         /// the chunks before it actually left `now`. The context after the
@@ -557,7 +567,7 @@ pub(crate) mod ordered {
             _: &mut (),
             chunk: &mut Self::Chunk,
             _: &(),
-            _: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+            _: &mut dyn FnMut(&Event, &Arc<RunInfo>) -> Result<()>,
         ) -> ((), Result<()>) {
             match *chunk {}
         }
@@ -594,6 +604,22 @@ pub(crate) mod ordered {
         outcomes: Vec<Outcome<R>>,
         failure: Option<Error>,
         header: Option<Vec<u8>>,
+        /// The runs of the first and the last event written into `bytes`.
+        runs: Runs,
+    }
+
+    /// The runs of the first and the last event a batch wrote: the commit
+    /// declares weight names that grew before the first (a worker's writer
+    /// sees the events of its batch only), the last is in force after it.
+    type Runs = Option<(Arc<RunInfo>, Arc<RunInfo>)>;
+
+    /// Record that an event of `run` was written after those of `runs`.
+    fn note_run(runs: &mut Runs, run: &Arc<RunInfo>) {
+        match runs {
+            None => *runs = Some((Arc::clone(run), Arc::clone(run))),
+            Some((_, last)) if !Arc::ptr_eq(last, run) => *last = Arc::clone(run),
+            Some(_) => {}
+        }
     }
 
     /// Format one event into a worker's memory writer; with `want_header`,
@@ -640,6 +666,8 @@ pub(crate) mod ordered {
         error: Option<Error>,
         /// The context the last chunk written left.
         ctx: Option<C::Ctx>,
+        /// The run of the last event written.
+        run: Option<Arc<RunInfo>>,
     }
 
     /// Input events processed, for the reading thread to read into again, and
@@ -703,16 +731,19 @@ pub(crate) mod ordered {
         ctx: &C::Ctx,
         want_header: bool,
         spec: &OutputSpec,
-    ) -> (C::Ctx, Option<Vec<u8>>, Option<Error>) {
+    ) -> (C::Ctx, Option<Vec<u8>>, Option<Error>, Runs) {
         let mut header = None;
+        let mut runs = None;
+        mem.continue_after(None);
         let (after, result) = chunks.expand(local, chunk, ctx, &mut |ev, run| {
             let h = format_event(mem, ev, run, want_header && header.is_none(), spec)?;
             if h.is_some() {
                 header = h;
             }
+            note_run(&mut runs, run);
             Ok(())
         });
-        (after, header, result.err())
+        (after, header, result.err(), runs)
     }
 
     impl<S, R, A, P, K, C> Shared<'_, S, R, A, P, K, C>
@@ -786,7 +817,7 @@ pub(crate) mod ordered {
         fn run_batch(&self, local: &mut Local<S, C::Local>, mut batch: Batch<C>) {
             let want_header = !self.header_done.load(Ordering::Relaxed);
             if let Some((mut chunk, ctx)) = batch.chunk.take() {
-                let (after, header, failure) = expand_chunk(
+                let (after, header, failure, runs) = expand_chunk(
                     self.chunks,
                     &mut local.chunk,
                     &mut local.mem,
@@ -806,12 +837,15 @@ pub(crate) mod ordered {
                         outcomes: Vec::new(),
                         failure,
                         header,
+                        runs,
                     },
                 );
             }
             let mut header = None;
             let mut outcomes = Vec::with_capacity(batch.items.len());
             let mut failure = None;
+            let mut runs = None;
+            local.mem.continue_after(None);
             for item in &mut batch.items {
                 match (self.process)(&mut local.state, item, &mut local.out) {
                     Ok(r) => match format_event(
@@ -825,6 +859,7 @@ pub(crate) mod ordered {
                             if h.is_some() {
                                 header = h;
                             }
+                            note_run(&mut runs, &item.run);
                             outcomes.push(Outcome::Done(r));
                         }
                         Err(e) => {
@@ -864,6 +899,7 @@ pub(crate) mod ordered {
                     outcomes,
                     failure,
                     header,
+                    runs,
                 },
             );
         }
@@ -910,7 +946,7 @@ pub(crate) mod ordered {
                     (Some(now), Some(None)) => {
                         // parsed in a context that turned out otherwise: again, in the right one
                         // (into this thread's memory writer, empty between batches)
-                        let (after, header, failure) = expand_chunk(
+                        let (after, header, failure, runs) = expand_chunk(
                             self.chunks,
                             &mut local.chunk,
                             &mut local.mem,
@@ -924,6 +960,7 @@ pub(crate) mod ordered {
                         d.bytes = redone;
                         d.header = header;
                         d.failure = failure;
+                        d.runs = runs;
                         after
                     }
                     (_, Some(Some(rebased))) => rebased,
@@ -951,7 +988,15 @@ pub(crate) mod ordered {
                 c.writer = Some(w);
             }
             if let Some(w) = c.writer.as_mut() {
+                if let (Some(before), Some((first, _))) = (&c.run, &d.runs) {
+                    // weight names that grew at the batch's first event
+                    w.continue_after(Some(before));
+                    w.declare_weight_names(first)?;
+                }
                 w.write_raw(&d.bytes)?;
+            }
+            if let Some((_, last)) = d.runs {
+                c.run = Some(last);
             }
             if let Some(p) = c.pools.get_mut(d.owner) {
                 if p.len() < 2 {
@@ -1046,6 +1091,7 @@ pub(crate) mod ordered {
             account,
             error: None,
             ctx: None,
+            run: None,
         });
         let shared = Shared {
             spec,

@@ -119,6 +119,141 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
     }
 }
 
+/// Every event read back from `path` (our reader) carries one weight per
+/// name in force; the names each event was read with.
+fn names_read_back(path: &Path) -> Vec<Vec<String>> {
+    let mut reader = quirk_merge::io::open_reader(path.to_str().unwrap()).unwrap();
+    let mut event = quirk_merge::Event::new();
+    let mut names = Vec::new();
+    while reader
+        .read_event(&mut event)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    {
+        let run = reader.run_info();
+        assert_eq!(
+            event.weights.len(),
+            run.weight_names.len(),
+            "{}",
+            path.display()
+        );
+        names.push(run.weight_names.clone());
+    }
+    names
+}
+
+/// Weight names first met in the middle of the input (an LHE weight id from
+/// event `from` on) name those weights in the output: HepMC2 in the `N`
+/// lines, HepMC3 with a `W` line of all the names right before the event
+/// where they grew, as HepMC3 writes run information that changed. The same
+/// bytes on every thread count, where the names grow inside a batch of the
+/// pipeline (event 3) or at its first event (event 5: batches of 4), and
+/// for chunks joined. (HepMC3 declared the names of the first event only,
+/// a file our reader refused; HepMC2 named the new weight `w1`.)
+#[test]
+fn weight_names_that_grow_are_declared_where_they_grow() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = std::fs::read_to_string(production_lhe(dir.path(), 13)).unwrap();
+    for from in [3usize, 5] {
+        let mut text = String::new();
+        for (k, block) in plain.split_inclusive("</event>\n").enumerate() {
+            match block.strip_suffix("</event>\n") {
+                Some(b) if k + 1 >= from => text.push_str(&format!(
+                    "{b}<rwgt>\n<wgt id=\"muR2\"> {} </wgt>\n</rwgt>\n</event>\n",
+                    0.02 + k as f64
+                )),
+                _ => text.push_str(block),
+            }
+        }
+        let prod = dir.path().join(format!("grow{from}.lhe"));
+        std::fs::write(&prod, &text).unwrap();
+        let prod = prod.to_str().unwrap();
+        for format in [Format::HepMC2, Format::HepMC3] {
+            let single = dir.path().join(format!("single{from}.{}", format.name()));
+            run_merge(&job(prod, single.to_str().unwrap(), format, 1, None)).unwrap();
+            let reference = read(&single);
+            let out = String::from_utf8(reference.clone()).unwrap();
+            let names = names_read_back(&single);
+            assert_eq!(names.len(), 13);
+            for (k, n) in names.iter().enumerate() {
+                let want: &[&str] = if k + 1 >= from {
+                    &["Weight", "muR2"]
+                } else {
+                    &["Weight"]
+                };
+                assert_eq!(n, want, "{format}, event {}", k + 1);
+            }
+            if format == Format::HepMC3 {
+                let grown = out
+                    .find("\nW Weight\\|muR2\n")
+                    .expect("no W line of the names");
+                assert!(out[grown + 1..].starts_with(&format!("W Weight\\|muR2\nE {from} ")));
+                assert_eq!(out.matches("\nW Weight").count(), 2);
+            } else {
+                assert!(!out.contains("\"w1\""), "a weight named w1");
+            }
+            for threads in [2, 3] {
+                let p = dir.path().join(format!("t{threads}.{}", format.name()));
+                run_merge(&job(prod, p.to_str().unwrap(), format, threads, None)).unwrap();
+                assert!(
+                    read(&p) == reference,
+                    "{format}, names from event {from}, {threads} threads differ"
+                );
+            }
+            for n in [2u64, 3] {
+                let mut parts = Vec::new();
+                for i in 1..=n {
+                    let p = dir.path().join(format!("c{i}of{n}.{}", format.name()));
+                    run_merge(&job(prod, p.to_str().unwrap(), format, 2, Some((i, n)))).unwrap();
+                    parts.push(p.to_str().unwrap().to_string());
+                }
+                let opts = ConvertOptions {
+                    to: Some(format),
+                    ..Default::default()
+                };
+                convert_in_pieces(dir.path(), &parts, "joined", &opts).unwrap();
+                assert!(
+                    read(&dir.path().join("one.joined")) == reference,
+                    "{format}, names from event {from}: {n} chunks joined differ"
+                );
+            }
+        }
+    }
+    // conversion: LHE with an id from event 130 to HepMC3, in pieces, and that
+    // HepMC3 file (its W line between events) converted again gives itself
+    let lhe = dir.path().join("grown.lhe");
+    std::fs::write(
+        &lhe,
+        edited_lhe(|k, block| {
+            if k >= 130 {
+                block.replace(
+                    "</event>",
+                    "<rwgt>\n<wgt id=\"alt\"> 1.5e-3 </wgt>\n</rwgt>\n</event>",
+                )
+            } else {
+                block.to_string()
+            }
+        }),
+    )
+    .unwrap();
+    let opts = ConvertOptions {
+        to: Some(Format::HepMC3),
+        ..Default::default()
+    };
+    let inputs = [lhe.to_str().unwrap().to_string()];
+    convert_in_pieces(dir.path(), &inputs, "h3", &opts).unwrap();
+    let first = dir.path().join("first.hepmc3");
+    std::fs::rename(dir.path().join("one.h3"), &first).unwrap();
+    let names = names_read_back(&first);
+    assert_eq!(names.len(), 300);
+    assert_eq!(names[128].len() + 1, names[129].len());
+    let again = [first.to_str().unwrap().to_string()];
+    convert_in_pieces(dir.path(), &again, "h3", &opts).unwrap();
+    assert!(
+        read(&dir.path().join("one.h3")) == read(&first),
+        "HepMC3 to HepMC3 changed the file"
+    );
+}
+
 /// `--recycle-jets` keeps the jets events in memory up to a number of particles
 /// (`MergeJob::jets_cache_particles`); a jets file with more is read again from the start
 /// each time it runs out. Both ways give the same bytes, on any thread count and chunking:

@@ -104,7 +104,7 @@ impl Pieces<'_> {
         local: &mut Local,
         piece: &mut Piece,
         at: &mut Ctx,
-        emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+        emit: &mut dyn FnMut(&Event, &Arc<RunInfo>) -> Result<()>,
     ) -> Result<()> {
         let path = &self.inputs[at.input];
         let key = (at.input, at.version);
@@ -258,7 +258,7 @@ impl ordered::Chunks for Pieces<'_> {
         local: &mut Local,
         chunk: &mut Piece,
         ctx: &Ctx,
-        emit: &mut dyn FnMut(&Event, &RunInfo) -> Result<()>,
+        emit: &mut dyn FnMut(&Event, &Arc<RunInfo>) -> Result<()>,
     ) -> (Ctx, Result<()>) {
         let mut at = ctx.clone();
         let result = self.parse(local, chunk, &mut at, emit);

@@ -439,6 +439,30 @@ impl AnyWriter {
         }
     }
 
+    /// The next event follows, in the output, events written with `run`
+    /// (`None`: the output's first event). Call it before each stretch of
+    /// events that a writer formats apart from the others (the pipeline's
+    /// workers): HepMC3 declares weight names that grew with a `W` line
+    /// between events, which depends on the events before (see
+    /// [`hepmc3::Writer::continue_after`]); the other formats name weights
+    /// in every event or in the header only.
+    pub fn continue_after(&mut self, run: Option<&RunInfo>) {
+        if let AnyWriter::HepMC3(w) = self {
+            w.continue_after(run);
+        }
+    }
+
+    /// Write now, to the output, the declaration of the weight names of
+    /// `run` that the output has not declared (HepMC3: a `W` line; the
+    /// other formats: nothing). For the pipeline's in-order writer, before
+    /// a batch formatted apart (see [`AnyWriter::continue_after`]).
+    pub fn declare_weight_names(&mut self, run: &RunInfo) -> Result<()> {
+        match self {
+            AnyWriter::HepMC3(w) => w.declare_weight_names(run),
+            _ => Ok(()),
+        }
+    }
+
     /// The output underneath.
     pub fn output_mut(&mut self) -> Option<&mut Output> {
         Some(match self {

@@ -107,6 +107,10 @@
 //! - Whitespace inside a weight name becomes `_`: HepMC3's reader splits
 //!   names at whitespace and then rejects every event. Newlines in weight
 //!   names and tool fields cannot be represented (they are the separators).
+//! - The header declares the weight names of the first event's run. When a
+//!   later event's run has more (names met in the middle of an input), a
+//!   `W` line of all its names comes right before that event, as HepMC3
+//!   writes run information that changed between events.
 //! - `RunInfo` beams, processes and LHE content have no Asciiv3 form and are
 //!   not written; the header's version is always `3.02.06`.
 //!

@@ -44,6 +44,10 @@ pub struct Writer<W: Write> {
     order: Order,
     header_written: bool,
     events: u64,
+    /// How many weight names the output has declared (the header's `W`
+    /// line, and any `W` line between events since); `None` before the
+    /// first event of a writer whose header is written elsewhere.
+    names_in_force: Option<usize>,
 }
 
 /// The order in which [`Writer`] writes an event: the particle written as
@@ -249,6 +253,7 @@ impl<W: Write> Writer<W> {
             order: Order::default(),
             header_written: false,
             events: 0,
+            names_in_force: None,
         }
     }
 
@@ -292,11 +297,65 @@ impl<W: Write> Writer<W> {
         self.header_written = true;
     }
 
-    /// Write one event; the header and the run information of `run` come first, once.
+    /// The next event follows, in the output, events written with `run`
+    /// (`None`: it is the output's first event, whose run the header
+    /// declares). For a writer that formats a stretch of events written
+    /// after other writers' ones: the `W` line of names that grew is then
+    /// where one writer puts it.
+    pub fn continue_after(&mut self, run: Option<&RunInfo>) {
+        self.names_in_force = run.map(|r| self.declared(r));
+    }
+
+    /// Write to the output the `W` line of the names of `run` beyond those
+    /// in force (see [`Self::continue_after`]); nothing when there are none.
+    pub fn declare_weight_names(&mut self, run: &RunInfo) -> Result<()> {
+        let declared = self.declared(run);
+        if self.names_in_force.is_none_or(|n| declared <= n) {
+            return Ok(());
+        }
+        let mut line = Vec::new();
+        let mut out = Lines {
+            buf: &mut line,
+            options: self.options,
+        };
+        out.weight_names(&run.weight_names[..declared])
+            .map_err(|message| Error::Event {
+                context: "HepMC3 output, weight names".into(),
+                message,
+            })?;
+        self.inner.write_all(&line).map_err(out_err(OUTPUT))?;
+        self.names_in_force = Some(declared);
+        Ok(())
+    }
+
+    /// The weight names of `run` the output declares.
+    fn declared(&self, run: &RunInfo) -> usize {
+        self.options
+            .max_weights
+            .map_or(run.weight_names.len(), |m| m.min(run.weight_names.len()))
+    }
+
+    /// Write one event; the header and the run information of `run` come
+    /// first, once. When `run` has more weight names than the output has
+    /// declared (names first met in the middle of an input: LHE weight ids,
+    /// HepMC2 `N` lines, HepMC3 `W` lines between events), a `W` line
+    /// declares them all before the event, as HepMC3 writes run information
+    /// that changed, and as its reader (and ours) takes it.
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
         self.buf.start_event();
+        let declared = self.declared(run);
         if !self.header_written {
             self.header(run)?;
+        } else if self.names_in_force.is_some_and(|n| declared > n) {
+            let mut out = Lines {
+                buf: &mut self.buf,
+                options: self.options,
+            };
+            out.weight_names(&run.weight_names[..declared])
+                .map_err(|message| Error::Event {
+                    context: "HepMC3 output, weight names".into(),
+                    message,
+                })?;
         }
         self.events += 1;
         let (index, number) = (self.events, event.number);
@@ -318,6 +377,7 @@ impl<W: Write> Writer<W> {
             .end_event(&mut self.inner)
             .map_err(out_err(OUTPUT))?;
         self.header_written = true;
+        self.names_in_force = Some(declared);
         Ok(())
     }
 
@@ -402,22 +462,7 @@ impl Lines<'_> {
         self.buf.push(b'\n');
         self.buf.extend_from_slice(START.as_bytes());
         self.buf.push(b'\n');
-        let names = &run.weight_names[..self.max_weights(run.weight_names.len())];
-        if !names.is_empty() {
-            let start = self.buf.len();
-            self.buf.push(b'W');
-            for (i, name) in names.iter().enumerate() {
-                self.buf
-                    .extend_from_slice(if i == 0 { b" " } else { b"\\|" });
-                // HepMC3 splits names at whitespace: keep each name one word.
-                let word: String = name
-                    .chars()
-                    .map(|c| if c.is_whitespace() { '_' } else { c })
-                    .collect();
-                escape_into(self.buf, &word);
-            }
-            self.end_line(start)?;
-        }
+        self.weight_names(&run.weight_names[..self.max_weights(run.weight_names.len())])?;
         for tool in &run.tools {
             let start = self.buf.len();
             self.buf.push(b'T');
@@ -438,6 +483,26 @@ impl Lines<'_> {
             self.end_line(start)?;
         }
         Ok(())
+    }
+
+    /// The run's `W` line of weight names (none when there are none).
+    fn weight_names(&mut self, names: &[String]) -> Result<(), String> {
+        if names.is_empty() {
+            return Ok(());
+        }
+        let start = self.buf.len();
+        self.buf.push(b'W');
+        for (i, name) in names.iter().enumerate() {
+            self.buf
+                .extend_from_slice(if i == 0 { b" " } else { b"\\|" });
+            // HepMC3 splits names at whitespace: keep each name one word.
+            let word: String = name
+                .chars()
+                .map(|c| if c.is_whitespace() { '_' } else { c })
+                .collect();
+            escape_into(self.buf, &word);
+        }
+        self.end_line(start)
     }
 
     /// Start an attribute line `A id name`.
