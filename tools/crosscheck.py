@@ -1034,6 +1034,56 @@ def check_file(name: str, path: Path, bindir: Path | None, tmp: Path, rep: Repor
         rep.line("FAIL" if d else "PASS", name, check, d.text() if d else f"{n} events{note}")
 
 
+def check_grown_names(bindir: Path, tmp: Path, rep: Report, timeout: float):
+    """Weight names first met in the middle of an input (an LHE weight id from event 13 on):
+    pyhepmc must read, for every event of our HepMC2 and HepMC3 output, the names and the
+    weights we wrote (HepMC3 declares the grown names with a W line before that event)."""
+    name = "generated/lhe_weight_id_from_event_13"
+    try:
+        import pyhepmc
+    except ImportError:
+        rep.line("SKIP", name, "all", "pyhepmc is not installed")
+        return
+    src = REPO / "fixtures" / "quirk_pairs_m1000.lhe"
+    if not src.is_file():
+        rep.line("SKIP", name, "all", "fixtures/quirk_pairs_m1000.lhe not found")
+        return
+    text = src.read_text()
+    head, rest = text.split("<event>", 1)
+    blocks = ("<event>" + rest).split("</event>\n")[:40]
+    out = [head]
+    for k, b in enumerate(blocks):
+        if k + 1 >= 13:
+            b += f'<rwgt>\n<wgt id="muR2"> {0.5 + k} </wgt>\n</rwgt>\n'
+        out.append(b + "</event>\n")
+    out.append("</LesHouchesEvents>\n")
+    lhe = tmp / "grown_names.lhe"
+    lhe.write_text("".join(out))
+    for fmt in ("hepmc2", "hepmc3"):
+        dst = tmp / f"grown_names.{fmt}"
+        ok, why = convert(bindir, lhe, dst, fmt, None, timeout)
+        if not ok:
+            rep.line("FAIL", name, f"quirk-convert -> {fmt}", why)
+            continue
+        problems = []
+        count = 0
+        with pyhepmc.open(str(dst), "r", format=fmt) as reader:
+            for k, ev in enumerate(reader):
+                count += 1
+                names = list(ev.run_info.weight_names) if ev.run_info is not None else []
+                want = ["Weight", "muR2"] if k + 1 >= 13 else ["Weight"]
+                if names != want or len(ev.weights) != len(want):
+                    problems.append(f"event {k + 1}: names {names}, {len(ev.weights)} weights, expected {want}")
+                elif k + 1 >= 13 and not close(ev.weights[1], 0.5 + k):
+                    problems.append(f"event {k + 1}: muR2 = {ev.weights[1]}, expected {0.5 + k}")
+        if count != 40:
+            problems.append(f"pyhepmc read {count} events of 40")
+        if problems:
+            rep.line("FAIL", name, f"pyhepmc reads our {fmt}", "; ".join(problems[:MAX_DIFFS]))
+        else:
+            rep.line("PASS", name, f"pyhepmc reads our {fmt}: names per event")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dump", nargs=3, metavar=("MODE", "FILE", "OUT"), help=argparse.SUPPRESS)
@@ -1069,6 +1119,8 @@ def main(argv=None) -> int:
             if args.k and args.k not in name:
                 continue
             check_file(name, path, bindir, tmp, rep, args.timeout)
+        if bindir is not None and (not args.k or args.k in "generated/lhe_weight_id_from_event_13"):
+            check_grown_names(bindir, tmp, rep, args.timeout)
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
