@@ -314,15 +314,7 @@ impl<W: Write> Writer<W> {
             return Ok(());
         }
         let mut line = Vec::new();
-        let mut out = Lines {
-            buf: &mut line,
-            options: self.options,
-        };
-        out.weight_names(&run.weight_names[..declared])
-            .map_err(|message| Error::Event {
-                context: "HepMC3 output, weight names".into(),
-                message,
-            })?;
+        names_line(&mut line, self.options, &run.weight_names[..declared])?;
         self.inner.write_all(&line).map_err(out_err(OUTPUT))?;
         self.names_in_force = Some(declared);
         Ok(())
@@ -347,15 +339,7 @@ impl<W: Write> Writer<W> {
         if !self.header_written {
             self.header(run)?;
         } else if self.names_in_force.is_some_and(|n| declared > n) {
-            let mut out = Lines {
-                buf: &mut self.buf,
-                options: self.options,
-            };
-            out.weight_names(&run.weight_names[..declared])
-                .map_err(|message| Error::Event {
-                    context: "HepMC3 output, weight names".into(),
-                    message,
-                })?;
+            names_line(&mut self.buf, self.options, &run.weight_names[..declared])?;
         }
         self.events += 1;
         let (index, number) = (self.events, event.number);
@@ -406,6 +390,16 @@ impl<W: Write> Writer<W> {
             message,
         })
     }
+}
+
+/// A `W` line of weight names between events, into `buf`.
+fn names_line(buf: &mut Vec<u8>, options: WriteOptions, names: &[String]) -> Result<()> {
+    Lines { buf, options }
+        .weight_names(names)
+        .map_err(|message| Error::Event {
+            context: "HepMC3 output, weight names".into(),
+            message,
+        })
 }
 
 /// Builds lines into the event buffer, checking Delphes' line limit.
