@@ -220,6 +220,54 @@ pub fn stdin_at_most_once<'a>(inputs: impl IntoIterator<Item = &'a str>) -> Resu
     Ok(())
 }
 
+/// Refuse an output that is the same regular file as one of the inputs, before anything is
+/// written: a usage error (exit 1) `the output 'OUT' is the input 'IN'; write to another file`.
+/// Writing it would replace the input with its own conversion on success (the output is renamed
+/// over the input), which is almost always a slip of the command line; GNU `sort` and `cp` refuse
+/// it too. Files are compared by device and inode after following symlinks, so `./in`, a symlink
+/// or a hard link to an input is caught as well. Only an output that exists already and is a
+/// regular file can be an input: standard output (`-`), `/dev/null`, FIFOs and other special
+/// files given as both are left alone, and so are inputs that cannot be looked at (their own
+/// error comes when they are opened).
+pub fn output_is_not_input<'a>(
+    output: &str,
+    inputs: impl IntoIterator<Item = &'a str>,
+) -> Result<(), Error> {
+    if output == "-" {
+        return Ok(());
+    }
+    let Some(out) = regular_file_id(output) else {
+        return Ok(());
+    };
+    for input in inputs {
+        if input != "-" && regular_file_id(input) == Some(out) {
+            return Err(Error::Usage(format!(
+                "the output '{output}' is the input '{input}'; write to another file"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// What identifies the regular file `path` names (after following symlinks): device and inode;
+/// `None` for anything else (missing, a directory, a device, a FIFO).
+#[cfg(unix)]
+fn regular_file_id(path: &str) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    let meta = std::fs::metadata(path).ok()?;
+    meta.is_file().then(|| (meta.dev(), meta.ino()))
+}
+
+/// Without inodes: the canonical path of the regular file `path` names.
+#[cfg(not(unix))]
+fn regular_file_id(path: &str) -> Option<std::path::PathBuf> {
+    let meta = std::fs::metadata(path).ok()?;
+    if !meta.is_file() {
+        return None;
+    }
+    std::fs::canonicalize(path).ok()
+}
+
 /// True when standard error is a terminal (progress bars are drawn only then).
 pub fn stderr_is_terminal() -> bool {
     use std::io::IsTerminal;

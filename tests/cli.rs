@@ -1339,21 +1339,53 @@ fn merge_refuses_jets_events_with_non_finite_momenta() {
     }
 }
 
-/// The output may be the input: it is written beside it and renamed over it at the end.
+/// An output that is one of the inputs (by name, `./`, a symlink or a hard link) is a usage
+/// error before anything is written: on success it would have replaced the input. Standard
+/// output and devices given as both are not refused.
 #[test]
-fn an_input_can_be_converted_in_place() {
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let dir = tempdir();
     let text = production_lhe(4, &[]);
-    let elsewhere = dir.path().join("elsewhere.lhe");
-    let inplace = file(dir.path(), "inplace.lhe", &text);
-    let source = file(dir.path(), "source.lhe", &text);
-    let r = run(CONVERT, &[path_str(&source), path_str(&elsewhere), "-q"]);
+    let input = file(dir.path(), "in.lhe", &text);
+    let jets = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scalar_m2000_gg.hepmc2.gz"),
+    )
+    .unwrap();
+    let jets_file = file(dir.path(), "jets.hepmc2.gz", &jets);
+    let link = dir.path().join("link.hepmc2");
+    std::os::unix::fs::symlink(&input, &link).unwrap();
+    let hard = dir.path().join("hard.lhe");
+    std::fs::hard_link(&input, &hard).unwrap();
+    let dotted = format!("{}/./in.lhe", path_str(dir.path()));
+    let (i, j) = (path_str(&input), path_str(&jets_file));
+    let cases: Vec<(&str, Vec<&str>, &str, &str)> = vec![
+        (CONVERT, vec![i, i, "--to", "hepmc2"], i, i),
+        (CONVERT, vec![i, path_str(&link)], path_str(&link), i),
+        (CONVERT, vec![j, i, &dotted], &dotted, i),
+        (CONVERT, vec![path_str(&hard), i], i, path_str(&hard)),
+        (MERGE, vec![i, "--efrac", "0.5", "-o", i], i, i),
+        (MERGE, vec![i, "--efrac", "0.5", "--jets", j, "-o", j], j, j),
+    ];
+    for (program, args, output, input_named) in &cases {
+        let r = run(program, args);
+        assert_eq!(r.code, Some(1), "{args:?}: {}", r.stderr);
+        let says = format!(
+            "{}: error: the output '{output}' is the input '{input_named}'; write to another file",
+            name_of(program)
+        );
+        assert!(r.stderr.contains(&says), "{args:?}: {}", r.stderr);
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), text, "{args:?}");
+        assert_eq!(std::fs::read(&jets_file).unwrap(), jets, "{args:?}");
+        assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+        assert!(part_files(dir.path()).is_empty(), "{args:?}");
+    }
+    // Special files are no inputs that an output could replace.
+    let r = run(CONVERT, &[i, "/dev/null", "-q", "--to", "hepmc3"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
-    let r = run(CONVERT, &[path_str(&inplace), path_str(&inplace), "-q"]);
+    let r = run(CONVERT, &["/dev/null", "/dev/null", "--to", "hepmc3"]);
+    assert!(!r.stderr.contains("is the input"), "{}", r.stderr);
+    let out = dir.path().join("out.hepmc3");
+    let r = run(CONVERT, &[i, path_str(&out), "-q"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
-    assert_eq!(
-        std::fs::read(&inplace).unwrap(),
-        std::fs::read(&elsewhere).unwrap()
-    );
-    assert!(part_files(dir.path()).is_empty());
+    assert_eq!(read_events(&out).len(), 4);
 }

@@ -1277,6 +1277,72 @@ fn binary_refuses_standard_input_given_twice() {
     }
 }
 
+/// An output that is one of the inputs (by name or through a symlink) is a usage error before
+/// anything is written, for every command that writes a file; the input keeps its bytes.
+#[test]
+fn binary_refuses_an_output_that_is_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sample = d.join("s.csv");
+    write_sample(&sample, 5, 3, 3);
+    let obs = d.join("obs.csv");
+    observe_to(&[path_str(&sample)], &obs);
+    let plots = d.join("plots");
+    std::fs::create_dir(&plots).unwrap();
+    let in_plots = plots.join("histograms.csv");
+    std::fs::copy(&sample, &in_plots).unwrap();
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink(&sample, &link).unwrap();
+    let (s, o, p) = (path_str(&sample), path_str(&obs), path_str(&in_plots));
+    let l = path_str(&link);
+    let cases: Vec<(Vec<&str>, &str, &str)> = vec![
+        (vec!["observe", s, "-o", s], s, s),
+        (vec!["observe", o, s, "-o", l], l, s),
+        (vec!["join", o, "-o", o], o, o),
+        (vec!["jets", s, "-o", l], l, s),
+        (
+            vec![
+                "select",
+                "--signal",
+                o,
+                "--background",
+                s,
+                "--mass",
+                "1000",
+                "--csv",
+                s,
+            ],
+            s,
+            s,
+        ),
+        (vec!["plot", "--signal", p, "-o", path_str(&plots)], p, p),
+    ];
+    let before: Vec<Vec<u8>> = [&sample, &obs, &in_plots]
+        .iter()
+        .map(|f| std::fs::read(f).unwrap())
+        .collect();
+    for (args, output, input) in &cases {
+        let out = bin().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(
+            err,
+            format!(
+                "quirk-observe: the output '{output}' is the input '{input}'; write to another file\n"
+            ),
+            "{args:?}"
+        );
+        for (f, bytes) in [&sample, &obs, &in_plots].iter().zip(&before) {
+            assert_eq!(&std::fs::read(f).unwrap(), bytes, "{args:?}: {f:?} changed");
+        }
+        assert_eq!(
+            std::fs::read_dir(&plots).unwrap().count(),
+            1,
+            "{args:?} wrote plots"
+        );
+    }
+}
+
 /// Standard error that cannot be written (`2>/dev/full`) changes no exit code: the summary
 /// line of a finished run and the message of bad input are lost, the codes stay 0 and 2
 /// (eprintln! panicked with 101).

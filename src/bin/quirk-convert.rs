@@ -118,6 +118,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     let (inputs, output) = args.files.split_at(args.files.len() - 1);
     let output = &output[0];
     cli::stdin_at_most_once(inputs.iter().map(String::as_str))?;
+    cli::output_is_not_input(output, inputs.iter().map(String::as_str))?;
     let opts = ConvertOptions {
         to: args.to,
         skip: args.skip,

@@ -125,11 +125,13 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
-    cli::stdin_at_most_once(
+    let inputs = || {
         [args.production.as_str()]
             .into_iter()
-            .chain(args.jets.as_deref()),
-    )?;
+            .chain(args.jets.as_deref())
+    };
+    cli::stdin_at_most_once(inputs())?;
+    cli::output_is_not_input(&args.output, inputs())?;
     let format = quirk_merge::convert::output_format(&args.output, args.format)?;
     let job = MergeJob {
         production: args.production,

@@ -16,8 +16,8 @@ use quirk_merge::observe::csv::{ObservablesReader, ObservablesWriter};
 use quirk_merge::observe::model::{table_csv, table_text, ModelPoint};
 use quirk_merge::observe::plot::{csv_rows, svg, CSV_HEADER};
 use quirk_merge::observe::{
-    source, AntiKt, EventInputs, EventSource, Observables, ObserveOptions, Observer, Preselection,
-    Window,
+    source, AntiKt, EventInputs, EventSource, Observable, Observables, ObserveOptions, Observer,
+    Preselection, Window,
 };
 use quirk_merge::{Error, Result};
 use std::io::Write;
@@ -369,17 +369,25 @@ fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
     match cli.command {
         Command::Observe(c) => {
             cli::stdin_at_most_once(c.inputs.iter().map(String::as_str))?;
+            cli::output_is_not_input(&c.output, c.inputs.iter().map(String::as_str))?;
             observe(c)
         }
         Command::Join(c) => {
             cli::stdin_at_most_once(c.inputs.iter().map(String::as_str))?;
+            cli::output_is_not_input(&c.output, c.inputs.iter().map(String::as_str))?;
             join(c)
         }
-        Command::Jets(c) => jets(c),
+        Command::Jets(c) => {
+            cli::output_is_not_input(&c.output, [c.input.as_str()])?;
+            jets(c)
+        }
         Command::Select(c) => {
             let m = matches.subcommand_matches("select");
             let (signal, background) = (samples(m, "signal"), samples(m, "background"));
             cli::stdin_at_most_once(all_files(&[&signal, &background]))?;
+            if let Some(csv) = &c.csv {
+                cli::output_is_not_input(csv, all_files(&[&signal, &background]))?;
+            }
             select(c, &signal, &background)
         }
         Command::Window(c) => {
@@ -390,6 +398,9 @@ fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
             let m = matches.subcommand_matches("plot");
             let (signal, background) = (samples(m, "signal"), samples(m, "background"));
             cli::stdin_at_most_once(all_files(&[&signal, &background]))?;
+            for path in plot_files(&c.output) {
+                cli::output_is_not_input(&path, all_files(&[&signal, &background]))?;
+            }
             plot(c, &signal, &background)
         }
         Command::Model(c) => model(c),
@@ -684,6 +695,19 @@ fn window(c: WindowCmd) -> Result<()> {
     write_text("-", &format!("{}:{}\n", w.lo, w.hi))
 }
 
+/// The file `name` in plot's output directory `dir`.
+fn plot_file(dir: &str, name: &str) -> String {
+    format!("{}/{name}", dir.trim_end_matches('/'))
+}
+
+/// Every file `plot` writes into `dir`: one SVG per observable and histograms.csv.
+fn plot_files(dir: &str) -> impl Iterator<Item = String> + '_ {
+    Observable::ALL
+        .iter()
+        .map(move |obs| plot_file(dir, &format!("{}.svg", obs.name())))
+        .chain(std::iter::once(plot_file(dir, "histograms.csv")))
+}
+
 fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
     check_numbers(
         "--background-xsec",
@@ -721,12 +745,11 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
     };
     let mut table = String::from(CSV_HEADER);
     for (obs, series) in &plots {
-        let path = format!("{}/{}.svg", c.output.trim_end_matches('/'), obs.name());
+        let path = plot_file(&c.output, &format!("{}.svg", obs.name()));
         write_text(&path, &svg(*obs, series, &title))?;
         csv_rows(*obs, series, &mut table);
     }
-    let path = format!("{}/histograms.csv", c.output.trim_end_matches('/'));
-    write_text(&path, &table)?;
+    write_text(&plot_file(&c.output, "histograms.csv"), &table)?;
     cli::stderr_line(format_args!(
         "quirk-observe: {} plots and histograms.csv in {}",
         plots.len(),
