@@ -6,7 +6,8 @@
 //! standard output went away, `| head`); 1 usage error (bad flag or value);
 //! 2 bad input (parse error, truncated file, unknown format); 3 an event that
 //! cannot be processed (no quirk pair, `--strict` violations); 4 I/O error
-//! (cannot open, disk full, cannot rename).
+//! (cannot open, disk full, cannot rename); 128 + the signal's number when
+//! SIGINT, SIGTERM or SIGHUP ended the run ([`install_signal_cleanup`]).
 
 use crate::error::Error;
 use std::process::ExitCode;
@@ -30,6 +31,53 @@ pub fn stderr_line(args: std::fmt::Arguments<'_>) {
     use std::io::Write;
     let mut err = std::io::stderr().lock();
     let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+}
+
+/// Make SIGINT, SIGTERM and SIGHUP remove the outputs' temporary files (`.NAME.part-PID`) and
+/// end the process with the shell's status for them, 128 + the signal's number (130, 143,
+/// 129): ended by a signal, a process runs no destructor, and without this its temporary
+/// files stay behind. For the binaries, called first thing in `main`; the library alone never
+/// installs it. The signals arrive on a thread of their own through `signal-hook`'s safe
+/// iterator. A signal that was ignored when the process started (`nohup` ignores SIGHUP, a
+/// shell's background job SIGINT) stays ignored. SIGPIPE is left alone: a closed pipe is still
+/// an error on the write that ends the run quietly (see [`run`]). Does nothing where signals
+/// cannot be handled (not Unix, or the thread cannot start): the runs work as before.
+pub fn install_signal_cleanup() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        let ignored = ignored_signals();
+        let wanted: Vec<i32> = [SIGINT, SIGTERM, SIGHUP]
+            .into_iter()
+            .filter(|&s| !(1..=64).contains(&s) || ignored & (1u64 << (s - 1)) == 0)
+            .collect();
+        if wanted.is_empty() {
+            return;
+        }
+        let Ok(mut signals) = signal_hook::iterator::Signals::new(&wanted) else {
+            return;
+        };
+        let _ = std::thread::Builder::new()
+            .name("signal-cleanup".into())
+            .spawn(move || {
+                if let Some(sig) = signals.forever().next() {
+                    crate::io::output::remove_temporaries_then(|| std::process::exit(128 + sig))
+                }
+            });
+    }
+}
+
+/// The signals ignored now, as a mask (bit `s - 1` for signal `s`), from `SigIgn` of
+/// `/proc/self/status`; none where that cannot be read (not Linux).
+#[cfg(unix)]
+fn ignored_signals() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            let line = status.lines().find_map(|l| l.strip_prefix("SigIgn:"))?;
+            u64::from_str_radix(line.trim(), 16).ok()
+        })
+        .unwrap_or(0)
 }
 
 /// Parse arguments with clap, mapping its errors to our exit codes: `--help`

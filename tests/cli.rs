@@ -834,6 +834,87 @@ fn outputs_are_written_beside_their_name_and_renamed_when_complete() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// The signals set to be ignored in this process (bit `s - 1` for signal `s`): a child
+/// inherits them, and the binaries leave an ignored signal ignored.
+fn ignored_signals() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            let line = status.lines().find_map(|l| l.strip_prefix("SigIgn:"))?;
+            u64::from_str_radix(line.trim(), 16).ok()
+        })
+        .unwrap_or(0)
+}
+
+/// A run ended by SIGTERM, SIGINT or SIGHUP while its output is half written removes the
+/// temporary file and exits with the shell's status 128 + signal (143, 130, 129): exit codes,
+/// not a death by the signal, so `ExitStatus::code()` tells them. Standard input stays open, so
+/// the run would go on waiting without the signal.
+#[test]
+fn a_signal_removes_the_temporary_output_and_exits_128_plus_its_number() {
+    const OBSERVE: &str = env!("CARGO_BIN_EXE_quirk-observe");
+    let text = production_lhe(8, &[]);
+    let half = text.match_indices("</event>\n").nth(3).unwrap().0 + 9;
+    let ignored = ignored_signals();
+    let cases = [
+        (CONVERT, "TERM", 15, "conv.hepmc3"),
+        (CONVERT, "INT", 2, "conv.hepmc2.gz"),
+        (MERGE, "HUP", 1, "merged.hepmc2"),
+        (MERGE, "TERM", 15, "merged.lhe"),
+        (OBSERVE, "INT", 2, "obs.csv"),
+    ];
+    for (program, signal, number, name) in cases {
+        if ignored & (1 << (number - 1)) != 0 {
+            eprintln!("SIG{signal} is ignored here (and so in the child): not tested");
+            continue;
+        }
+        let dir = tempdir();
+        let out = dir.path().join(name);
+        let o = path_str(&out);
+        let args: Vec<&str> = match name_of(program) {
+            "quirk-convert" => vec!["-", o, "-q"],
+            "quirk-merge" => vec!["-", "--efrac", "0.3", "-q", "-o", o],
+            _ => vec!["observe", "-", "-o", o],
+        };
+        let mut child = Command::new(program)
+            .args(&args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn");
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(&text.as_bytes()[..half]).unwrap();
+        stdin.flush().unwrap();
+        let pid = child.id();
+        let part = dir.path().join(format!(".{name}.part-{pid}"));
+        wait_for("the temporary output", || part.exists());
+        let kill = Command::new("kill")
+            .args(["-s", signal, &pid.to_string()])
+            .status()
+            .expect("kill");
+        assert!(kill.success());
+        let start = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if start.elapsed() > Duration::from_secs(30) {
+                let _ = child.kill();
+                panic!("{name}: SIG{signal} did not end the run");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        drop(stdin);
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert!(left.is_empty(), "{name} SIG{signal}: left {left:?}");
+        assert_eq!(status.code(), Some(128 + number), "{name}: {status:?}");
+    }
+}
+
 /// An input that fails after some events: no file of the output's name is
 /// left, an existing one keeps its bytes, and no temporary file remains.
 #[test]

@@ -84,6 +84,7 @@ fn parse_format(s: &str) -> Result<Format, String> {
 }
 
 fn main() -> std::process::ExitCode {
+    cli::install_signal_cleanup();
     let args: Args = cli::parse_args();
     cli::run("quirk-convert", || run(args))
 }

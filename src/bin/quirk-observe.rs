@@ -328,6 +328,7 @@ fn parse_window(s: &str) -> std::result::Result<Window, String> {
 }
 
 fn main() {
+    cli::install_signal_cleanup();
     let parsed = Cli::command()
         .try_get_matches()
         .and_then(|m| Cli::from_arg_matches(&m).map(|cli| (cli, m)));

@@ -3,16 +3,58 @@
 //! in `.gz`.
 //!
 //! An [`Output`] dropped without [`Output::commit`] removes its temporary file,
-//! so a failed run never leaves a file that looks complete.
+//! so a failed run never leaves a file that looks complete. The temporary files
+//! open at a time are kept in a process-wide list too, so that a binary ended by
+//! a signal can remove them ([`remove_temporaries_then`], [`crate::cli::install_signal_cleanup`]):
+//! destructors do not run then.
 
 use crate::error::{Error, Result};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
 use super::gzblocks::BlockGzWriter;
 
 const OUTPUT_BUFFER: usize = 256 << 10;
+
+/// The temporary files of the outputs that exist now (created, not yet renamed or removed).
+/// Each is created, renamed and removed under this lock, so the cleanup of
+/// [`remove_temporaries_then`] sees every one that exists and none that is already renamed.
+static TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The list of temporary files; a thread that panicked while holding it left it consistent
+/// (every change is one push or one removal), so poisoning is ignored.
+fn temporaries() -> MutexGuard<'static, Vec<PathBuf>> {
+    TEMPORARIES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Create the temporary file `temp` and list it.
+fn create_temporary(temp: &Path) -> io::Result<File> {
+    let mut list = temporaries();
+    let file = File::create(temp)?;
+    list.push(temp.to_path_buf());
+    Ok(file)
+}
+
+/// Take `temp` off the list (it was renamed or removed).
+fn unlist(list: &mut Vec<PathBuf>, temp: &Path) {
+    if let Some(k) = list.iter().position(|p| p == temp) {
+        list.swap_remove(k);
+    }
+}
+
+/// Remove every temporary output file that exists now, then run `last` with no new one
+/// created, renamed or removed meanwhile (the list stays locked: `last` is meant to end the
+/// process, e.g. `std::process::exit`, and outputs of other threads wait until it has).
+/// For a signal that ends the process: destructors do not run then.
+pub fn remove_temporaries_then<T>(last: impl FnOnce() -> T) -> T {
+    let mut list = temporaries();
+    for temp in list.drain(..) {
+        let _ = std::fs::remove_file(temp);
+    }
+    last()
+}
 
 enum Sink {
     Stdout(BufWriter<io::Stdout>),
@@ -80,7 +122,7 @@ impl Output {
             }
         }
         let temp = temp_name(&target);
-        let file = File::create(&temp).map_err(|e| Error::io(temp.display().to_string(), e))?;
+        let file = create_temporary(&temp).map_err(|e| Error::io(temp.display().to_string(), e))?;
         let out = BufWriter::with_capacity(OUTPUT_BUFFER, file);
         let sink = if gz {
             Sink::GzFile(BlockGzWriter::new(out, level, threads))
@@ -132,10 +174,13 @@ impl Output {
             Some(Sink::Memory(_)) | None => {}
         }
         if let (Some(temp), Some(target)) = (self.temp.take(), self.target.take()) {
-            std::fs::rename(&temp, &target).map_err(|e| {
+            let mut list = temporaries();
+            let renamed = std::fs::rename(&temp, &target).map_err(|e| {
                 let _ = std::fs::remove_file(&temp);
                 Error::io(target.display().to_string(), e)
-            })?;
+            });
+            unlist(&mut list, &temp);
+            renamed?;
         }
         Ok(())
     }
@@ -206,7 +251,37 @@ impl Drop for Output {
         // Not committed: drop the partial file so nothing named like the target is left.
         self.sink.take();
         if let Some(temp) = self.temp.take() {
-            let _ = std::fs::remove_file(temp);
+            let mut list = temporaries();
+            let _ = std::fs::remove_file(&temp);
+            unlist(&mut list, &temp);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A temporary file is on the list for the signal cleanup exactly while it exists.
+    #[test]
+    fn temporary_files_are_listed_while_they_exist() {
+        let dir = tempfile::tempdir().unwrap();
+        for commit in [true, false] {
+            let target = dir.path().join(format!("out-{commit}.hepmc2"));
+            let temp = temp_name(&target);
+            let mut out = Output::create(target.to_str().unwrap(), false).unwrap();
+            out.write_all(b"x").unwrap();
+            assert!(temp.exists() && temporaries().contains(&temp));
+            if commit {
+                out.commit().unwrap();
+                assert!(target.exists());
+            } else {
+                drop(out);
+                assert!(!target.exists());
+            }
+            assert!(!temp.exists() && !temporaries().contains(&temp));
+        }
+        let out = Output::create("-", false).unwrap();
+        drop(out);
     }
 }
