@@ -1155,6 +1155,38 @@ fn binary_refuses_option_values_that_are_not_meaningful() {
     }
 }
 
+/// `plot --bins` outside 1..=10000 is a usage error naming the option and its range, before
+/// anything is read or written: 0 was silently taken as 1.
+#[test]
+fn binary_plot_refuses_bins_outside_its_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sample = d.join("s.csv");
+    write_sample(&sample, 5, 3, 3);
+    let plots = d.join("plots");
+    let (s, p) = (path_str(&sample), path_str(&plots));
+    for bins in ["0", "10001"] {
+        let r = bin()
+            .args(["plot", "--signal", s, "--bins", bins, "-o", p])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "--bins {bins}: {err}");
+        assert!(
+            err.contains(&format!("'--bins <BINS>': {bins} is not in 1..=10000")),
+            "--bins {bins}: {err}"
+        );
+        assert!(!plots.exists(), "--bins {bins} wrote plots");
+    }
+    let r = bin()
+        .args(["plot", "--signal", s, "--bins", "1", "-o", p])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = std::fs::read_to_string(plots.join("histograms.csv")).unwrap();
+    assert!(csv.lines().count() > 1, "{csv}");
+}
+
 /// One NaN event weight is refused by window, plot and select alike, naming the file and the
 /// row (observables CSV) or the event (event file); it made window print a wrong region and
 /// plot write empty histograms, with exit 0.

@@ -264,6 +264,10 @@ enum CutsArg {
     Window,
 }
 
+/// The most bins `plot --bins` takes: 0 was silently taken as 1, and a huge count allocated its
+/// histograms (11 observables, two sums per bin and sample) until memory ran out.
+const MAX_BINS: u64 = 10_000;
+
 #[derive(Args)]
 struct PlotCmd {
     /// Signal sample: one or several files read as one sample; repeat for several (each its own
@@ -286,9 +290,9 @@ struct PlotCmd {
     /// Output directory: one SVG per observable and histograms.csv
     #[arg(short, long, default_value = "plots")]
     output: String,
-    /// Bins per histogram
-    #[arg(long, default_value_t = 40)]
-    bins: usize,
+    /// Bins per histogram, 1 to 10000 (more would only fill memory and the SVGs)
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u64).range(1..=MAX_BINS))]
+    bins: u64,
     /// Which events to histogram
     #[arg(long, value_enum, default_value_t = CutsArg::None)]
     cuts: CutsArg,
@@ -728,7 +732,7 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
         observe: c.observe.options()?,
         preselection: c.presel.preselection()?,
         cuts,
-        bins: c.bins.max(1),
+        bins: c.bins as usize,
     };
     let signals = specs(signal, &c.label, &[], "signal")?;
     let backgrounds = specs(
