@@ -15,8 +15,8 @@
 //!   quirk-merge's generator gives it: mean N = 2.00673 E_pi/GeV + 0.62578,
 //!   sigma_N = 0.71050 sqrt(E_pi/GeV), with E_pi = E_frac E_kin; charged pions are 2/3
 //!   of them. These are the renewal-theory values for the 1/3-each mixture of pi+, pi-
-//!   and pi0 (<E> = 0.498323 GeV); physics.md's 2.003 E_pi + 0.625 and 0.708 take
-//!   <E> of the charged pion alone (0.2% fewer pions). `tests/radiation.rs` checks
+//!   and pi0 (`<E>` = 0.498323 GeV); physics.md's 2.003 E_pi + 0.625 and 0.708 take
+//!   `<E>` of the charged pion alone (0.2% fewer pions). `tests/radiation.rs` checks
 //!   these numbers against the generator's samplers.
 
 use std::f64::consts::PI;

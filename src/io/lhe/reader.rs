@@ -136,7 +136,7 @@ pub struct Reader<R> {
 
 /// The events of an LHE input, counted without parsing them (for `--chunk`, and to weigh the
 /// cross sections of joined inputs): after `</init>`, the lines holding an `<event` tag outside
-/// the comments opened on them ([`super::event_tag`]). A [`Reader`] starts an event only at such
+/// the comments opened on them (`lhe::event_tag`, crate-private). A [`Reader`] starts an event only at such
 /// a tag that begins its line and refuses any other it meets, so this is never fewer than the
 /// events it reads, and counts the line of such an error too: the last chunk reaches the last
 /// event, or the error. It is more only for events commented out over several lines and for
