@@ -834,6 +834,87 @@ fn outputs_are_written_beside_their_name_and_renamed_when_complete() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// The signals set to be ignored in this process (bit `s - 1` for signal `s`): a child
+/// inherits them, and the binaries leave an ignored signal ignored.
+fn ignored_signals() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|status| {
+            let line = status.lines().find_map(|l| l.strip_prefix("SigIgn:"))?;
+            u64::from_str_radix(line.trim(), 16).ok()
+        })
+        .unwrap_or(0)
+}
+
+/// A run ended by SIGTERM, SIGINT or SIGHUP while its output is half written removes the
+/// temporary file and exits with the shell's status 128 + signal (143, 130, 129): exit codes,
+/// not a death by the signal, so `ExitStatus::code()` tells them. Standard input stays open, so
+/// the run would go on waiting without the signal.
+#[test]
+fn a_signal_removes_the_temporary_output_and_exits_128_plus_its_number() {
+    const OBSERVE: &str = env!("CARGO_BIN_EXE_quirk-observe");
+    let text = production_lhe(8, &[]);
+    let half = text.match_indices("</event>\n").nth(3).unwrap().0 + 9;
+    let ignored = ignored_signals();
+    let cases = [
+        (CONVERT, "TERM", 15, "conv.hepmc3"),
+        (CONVERT, "INT", 2, "conv.hepmc2.gz"),
+        (MERGE, "HUP", 1, "merged.hepmc2"),
+        (MERGE, "TERM", 15, "merged.lhe"),
+        (OBSERVE, "INT", 2, "obs.csv"),
+    ];
+    for (program, signal, number, name) in cases {
+        if ignored & (1 << (number - 1)) != 0 {
+            eprintln!("SIG{signal} is ignored here (and so in the child): not tested");
+            continue;
+        }
+        let dir = tempdir();
+        let out = dir.path().join(name);
+        let o = path_str(&out);
+        let args: Vec<&str> = match name_of(program) {
+            "quirk-convert" => vec!["-", o, "-q"],
+            "quirk-merge" => vec!["-", "--efrac", "0.3", "-q", "-o", o],
+            _ => vec!["observe", "-", "-o", o],
+        };
+        let mut child = Command::new(program)
+            .args(&args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn");
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(&text.as_bytes()[..half]).unwrap();
+        stdin.flush().unwrap();
+        let pid = child.id();
+        let part = dir.path().join(format!(".{name}.part-{pid}"));
+        wait_for("the temporary output", || part.exists());
+        let kill = Command::new("kill")
+            .args(["-s", signal, &pid.to_string()])
+            .status()
+            .expect("kill");
+        assert!(kill.success());
+        let start = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if start.elapsed() > Duration::from_secs(30) {
+                let _ = child.kill();
+                panic!("{name}: SIG{signal} did not end the run");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        drop(stdin);
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert!(left.is_empty(), "{name} SIG{signal}: left {left:?}");
+        assert_eq!(status.code(), Some(128 + number), "{name}: {status:?}");
+    }
+}
+
 /// An input that fails after some events: no file of the output's name is
 /// left, an existing one keeps its bytes, and no temporary file remains.
 #[test]
@@ -1339,21 +1420,53 @@ fn merge_refuses_jets_events_with_non_finite_momenta() {
     }
 }
 
-/// The output may be the input: it is written beside it and renamed over it at the end.
+/// An output that is one of the inputs (by name, `./`, a symlink or a hard link) is a usage
+/// error before anything is written: on success it would have replaced the input. Standard
+/// output and devices given as both are not refused.
 #[test]
-fn an_input_can_be_converted_in_place() {
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let dir = tempdir();
     let text = production_lhe(4, &[]);
-    let elsewhere = dir.path().join("elsewhere.lhe");
-    let inplace = file(dir.path(), "inplace.lhe", &text);
-    let source = file(dir.path(), "source.lhe", &text);
-    let r = run(CONVERT, &[path_str(&source), path_str(&elsewhere), "-q"]);
+    let input = file(dir.path(), "in.lhe", &text);
+    let jets = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scalar_m2000_gg.hepmc2.gz"),
+    )
+    .unwrap();
+    let jets_file = file(dir.path(), "jets.hepmc2.gz", &jets);
+    let link = dir.path().join("link.hepmc2");
+    std::os::unix::fs::symlink(&input, &link).unwrap();
+    let hard = dir.path().join("hard.lhe");
+    std::fs::hard_link(&input, &hard).unwrap();
+    let dotted = format!("{}/./in.lhe", path_str(dir.path()));
+    let (i, j) = (path_str(&input), path_str(&jets_file));
+    let cases: Vec<(&str, Vec<&str>, &str, &str)> = vec![
+        (CONVERT, vec![i, i, "--to", "hepmc2"], i, i),
+        (CONVERT, vec![i, path_str(&link)], path_str(&link), i),
+        (CONVERT, vec![j, i, &dotted], &dotted, i),
+        (CONVERT, vec![path_str(&hard), i], i, path_str(&hard)),
+        (MERGE, vec![i, "--efrac", "0.5", "-o", i], i, i),
+        (MERGE, vec![i, "--efrac", "0.5", "--jets", j, "-o", j], j, j),
+    ];
+    for (program, args, output, input_named) in &cases {
+        let r = run(program, args);
+        assert_eq!(r.code, Some(1), "{args:?}: {}", r.stderr);
+        let says = format!(
+            "{}: error: the output '{output}' is the input '{input_named}'; write to another file",
+            name_of(program)
+        );
+        assert!(r.stderr.contains(&says), "{args:?}: {}", r.stderr);
+        assert_eq!(std::fs::read_to_string(&input).unwrap(), text, "{args:?}");
+        assert_eq!(std::fs::read(&jets_file).unwrap(), jets, "{args:?}");
+        assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+        assert!(part_files(dir.path()).is_empty(), "{args:?}");
+    }
+    // Special files are no inputs that an output could replace.
+    let r = run(CONVERT, &[i, "/dev/null", "-q", "--to", "hepmc3"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
-    let r = run(CONVERT, &[path_str(&inplace), path_str(&inplace), "-q"]);
+    let r = run(CONVERT, &["/dev/null", "/dev/null", "--to", "hepmc3"]);
+    assert!(!r.stderr.contains("is the input"), "{}", r.stderr);
+    let out = dir.path().join("out.hepmc3");
+    let r = run(CONVERT, &[i, path_str(&out), "-q"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
-    assert_eq!(
-        std::fs::read(&inplace).unwrap(),
-        std::fs::read(&elsewhere).unwrap()
-    );
-    assert!(part_files(dir.path()).is_empty());
+    assert_eq!(read_events(&out).len(), 4);
 }

@@ -120,16 +120,19 @@ fn parse_format(s: &str) -> Result<Format, String> {
 }
 
 fn main() -> std::process::ExitCode {
+    cli::install_signal_cleanup();
     let args: Args = cli::parse_args();
     cli::run("quirk-merge", || run(args))
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
-    cli::stdin_at_most_once(
+    let inputs = || {
         [args.production.as_str()]
             .into_iter()
-            .chain(args.jets.as_deref()),
-    )?;
+            .chain(args.jets.as_deref())
+    };
+    cli::stdin_at_most_once(inputs())?;
+    cli::output_is_not_input(&args.output, inputs())?;
     let format = quirk_merge::convert::output_format(&args.output, args.format)?;
     let job = MergeJob {
         production: args.production,
