@@ -33,6 +33,9 @@ pub struct ConvertOptions {
     /// With `threads > 1`: bytes of input per piece parsed by a worker (0: 1 MiB).
     /// The output does not depend on it (tests use small pieces).
     pub piece_bytes: usize,
+    /// With `threads > 1`: bytes of input without an event boundary after
+    /// which a piece is given up (0: [`io::split::MAX_PIECE`], 64 MiB; tests use less).
+    pub max_piece_bytes: usize,
 }
 
 /// Turn `--skip`, `-n` and `--chunk I/N` into one range of event positions

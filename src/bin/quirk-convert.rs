@@ -135,6 +135,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         threads: args.threads as usize,
         strict: args.strict,
         piece_bytes: 0,
+        max_piece_bytes: 0,
     };
     let summary = convert::convert(inputs, output, &opts)
         .with_context(|| format!("converting into {output}"))?;

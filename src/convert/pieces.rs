@@ -332,6 +332,10 @@ pub(super) fn convert(
         gzip: opts.gzip,
         batch_particles: 8192,
     };
+    let max_piece = match opts.max_piece_bytes {
+        0 => crate::io::split::MAX_PIECE,
+        n => n,
+    };
     let mut opened = 0u64;
     let mut next_input = 0usize;
     let mut splitter: Option<Splitter> = None;
@@ -393,7 +397,7 @@ pub(super) fn convert(
                 });
                 // events are predicted only where positions matter for more than errors
                 let count = pieces.numbered[next_input] || opts.renumber || skip > 0;
-                splitter = Some(Splitter::new(rest, boundary, count));
+                splitter = Some(Splitter::new(rest, boundary, count).max_piece(max_piece));
                 first_piece = true;
                 continue;
             };

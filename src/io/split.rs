@@ -30,7 +30,8 @@ pub enum Boundary {
 }
 
 /// No split point within this many bytes: the input cannot be split (an
-/// event that large, or event lines the splitter does not recognise).
+/// event that large, or event lines the splitter does not recognise). The
+/// default of [`Splitter::max_piece`].
 pub const MAX_PIECE: usize = 64 << 20;
 
 const READ_STEP: usize = 256 << 10;
@@ -79,6 +80,8 @@ pub struct Splitter {
     error: Option<ReadError>,
     done: bool,
     count: bool,
+    /// See [`Splitter::max_piece`].
+    max_piece: usize,
 }
 
 impl Splitter {
@@ -94,7 +97,15 @@ impl Splitter {
             error: None,
             done: false,
             count,
+            max_piece: MAX_PIECE,
         }
+    }
+
+    /// Give up after `bytes` without a split point instead of [`MAX_PIECE`]
+    /// (tests use less, so that their inputs are small).
+    pub fn max_piece(mut self, bytes: usize) -> Self {
+        self.max_piece = bytes;
+        self
     }
 
     /// Read up to `n` more bytes into the carry; false at the end of input
@@ -223,8 +234,8 @@ impl Splitter {
 
     /// The next piece of about `target` bytes or more (the buffer `spare` is
     /// reused for what follows it); `None` after the last piece. An input
-    /// with no split point within [`MAX_PIECE`] bytes is an error (the
-    /// message says what was expected).
+    /// with no split point within [`Splitter::max_piece`] bytes is an error
+    /// (the message says what was expected).
     pub fn next_piece(
         &mut self,
         target: usize,
@@ -281,10 +292,10 @@ impl Splitter {
                     read_error: self.error.take(),
                 }));
             }
-            if self.filled > MAX_PIECE {
+            if self.filled > self.max_piece {
                 return Err(format!(
                     "no event boundary within {} MiB ({}): the input cannot be cut for parallel parsing; use --threads 1",
-                    MAX_PIECE >> 20,
+                    self.max_piece >> 20,
                     match self.boundary {
                         Boundary::ELine => "expected a line starting with 'E '",
                         Boundary::IndentedELine => "expected a line starting with 'E ', indented or not",
