@@ -1130,6 +1130,9 @@ pub(crate) mod ordered {
                             }
                             match other {
                                 Source::Chunk(c, ctx) => {
+                                    // the run written at the end is the commits' again
+                                    // (`end_run`), not that of the items before it
+                                    last_run = None;
                                     hand_out(Vec::new(), Some((c, ctx)), seq, &mut local);
                                     seq += 1;
                                 }
@@ -1188,7 +1191,8 @@ pub(crate) mod ordered {
                     c.next
                 )));
             }
-            // the run of the last item written, else the input's after its end
+            // the run of the last item written when items came last, else what the
+            // chunks and the input's end left
             let run = last_run
                 .or_else(|| end_run.lock().ok().and_then(|g| g.clone()))
                 .unwrap_or_default();

@@ -963,8 +963,8 @@ fn weight_names_that_change_within_an_input_are_named_where() {
 }
 
 /// Every HepMC2, HepMC3 and LHE file of the corpus, real and hostile: converted in
-/// pieces of one event and of a few kB, the bytes or the error of the
-/// sequential run.
+/// pieces of one event and of a few kB, and with pieces of at most 4 kB,
+/// the bytes or the error of the sequential run.
 #[test]
 fn corpus_files_convert_in_pieces_as_in_one_go() {
     let Some(corpus) = common::corpus_dir() else {
@@ -994,6 +994,14 @@ fn corpus_files_convert_in_pieces_as_in_one_go() {
             to: Some(Format::HepMC3),
             ..Default::default()
         };
+        // and with the bound of a piece lowered to 4 kB: the events larger are
+        // read on the reading thread
+        let small = ConvertOptions {
+            max_piece_bytes: 4096,
+            ..opts.clone()
+        };
+        let one = std::slice::from_ref(&path);
+        let _ = convert_in_pieces_of(dir.path(), one, "out", &small, &[2], &[700]);
         match convert_in_pieces_of(dir.path(), &[path], "out", &opts, &[2], &[1, 4096]) {
             Ok(_) => ok += 1,
             Err(_) => failed += 1,
@@ -1003,4 +1011,180 @@ fn corpus_files_convert_in_pieces_as_in_one_go() {
         "corpus in pieces: {ok} files converted, {failed} refused, alike with 1 and 2 threads"
     );
     assert!(ok >= 20, "{ok}");
+}
+
+/// An LHE event block of the fixture with `extra` final-state pions more
+/// (about 120 bytes each).
+fn with_pions(block: &str, extra: usize) -> String {
+    let (tag, rest) = block.split_once('\n').unwrap();
+    let (head, rest) = rest.split_once('\n').unwrap();
+    let (n, after) = head.trim_start().split_once(' ').unwrap();
+    let mut out = format!("{tag}\n {} {after}\n", n.parse::<usize>().unwrap() + extra);
+    let body = rest.strip_suffix("</event>\n").unwrap();
+    out.push_str(body);
+    for k in 0..extra {
+        let x = k as f64 * 1e-3;
+        out.push_str(&format!(
+            "      211  1    1    2    0    0 {:+.10e} {:+.10e} {:+.10e} {:.10e} 1.3957000000e-01 0.0000e+00 9.0000e+00\n",
+            0.1 + x,
+            0.2 - x,
+            0.3 + 2.0 * x,
+            1.0 + x
+        ));
+    }
+    out.push_str("</event>\n");
+    out
+}
+
+/// The bound of a piece lowered from 64 MiB, so that the inputs of the
+/// tests of events larger than it stay small.
+const SMALL_MAX_PIECE: usize = 64 << 10;
+
+/// Events larger than a piece may be (2000 particles, about 200 kB of text,
+/// where the bound is 64 kB): the first, two in the middle one after the
+/// other, and the last, in LHE and in HepMC2 and HepMC3 (converted from
+/// it). With `--threads` the splitter finds no boundary there and the
+/// reading thread reads on itself: the bytes and summaries are those of one
+/// thread, also with --skip ending inside them and --renumber, and for a
+/// join whose second input starts with one. (They were refused with "no
+/// event boundary within 64 MiB ... use --threads 1".)
+#[test]
+fn events_larger_than_a_piece_convert_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = [1, 150, 151, 300];
+    let lhe_text = edited_lhe(|e, block| {
+        if big.contains(&e) {
+            with_pions(block, 2000)
+        } else {
+            block.to_string()
+        }
+    });
+    let lhe = dir.path().join("big.lhe");
+    std::fs::write(&lhe, &lhe_text).unwrap();
+    let lhe = lhe.to_str().unwrap().to_string();
+    let mut inputs = vec![lhe.clone()];
+    for to in ["hepmc2", "hepmc3"] {
+        let out = dir.path().join(format!("big.{to}"));
+        let out = out.to_str().unwrap().to_string();
+        convert::convert(std::slice::from_ref(&lhe), &out, &ConvertOptions::default()).unwrap();
+        inputs.push(out);
+    }
+    let plain = ConvertOptions {
+        max_piece_bytes: SMALL_MAX_PIECE,
+        ..Default::default()
+    };
+    let skip_renumber = ConvertOptions {
+        skip: 150,
+        renumber: true,
+        ..plain.clone()
+    };
+    for input in &inputs {
+        for opts in [&plain, &skip_renumber] {
+            for to in [Format::HepMC3, Format::Lhe] {
+                let opts = ConvertOptions {
+                    to: Some(to),
+                    ..opts.clone()
+                };
+                let s = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts)
+                    .unwrap_or_else(|e| panic!("{input} to {to}: {e}"));
+                assert_eq!((s.read, s.written), (300, 300 - opts.skip), "{input}");
+            }
+        }
+    }
+    let join = [inputs[1].clone(), inputs[1].clone()];
+    let opts = ConvertOptions {
+        to: Some(Format::HepMC2),
+        ..skip_renumber
+    };
+    let s = convert_in_pieces(dir.path(), &join, "out", &opts).unwrap();
+    assert_eq!((s.read, s.written), (600, 450));
+}
+
+/// Inputs in which the splitter finds no event boundary within its bound
+/// (lowered to 64 kB): lines that start no event after the header and after
+/// 30 events, an input that ends inside an event larger than the bound, a
+/// line longer than the bound (which is fine). `--threads` fails with the
+/// error of one thread, or converts as it does.
+/// (They were refused with "no event boundary within 64 MiB ... use
+/// --threads 1", whatever one thread said.)
+#[test]
+fn inputs_without_a_boundary_within_a_piece_fail_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let junk = "x 1 2 3\n".repeat(20_000);
+    let hepmc2 = edited_hepmc2(|_, l| Some(l.to_string()));
+    let header_end = hepmc2.find("\nE ").unwrap() + 1;
+    let e30 = hepmc2.match_indices("\nE ").nth(30).unwrap().0 + 1;
+    let h3 = dir.path().join("plain.hepmc3");
+    convert::convert(
+        &[write("plain.hepmc2", &hepmc2)],
+        h3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let h3 = std::fs::read_to_string(&h3).unwrap();
+    let h3_e30 = h3.match_indices("\nE ").nth(30).unwrap().0 + 1;
+    let lhe = edited_lhe(|e, block| {
+        if e == 150 {
+            with_pions(block, 2000)
+        } else {
+            block.to_string()
+        }
+    });
+    let lhe_e100 = lhe.match_indices("<event>").nth(99).unwrap().0;
+    let big_end = lhe.match_indices("</event>").nth(149).unwrap().0;
+    let e31_a = h3_e30 + h3[h3_e30..].find("\nA ").unwrap() + 1;
+    let long_attribute = format!(
+        "{}A 0 note {}\n{}",
+        &h3[..e31_a],
+        "y".repeat(100_000),
+        &h3[e31_a..]
+    );
+    let cases = [
+        write(
+            "junk_first.hepmc2",
+            &format!("{}{junk}{}", &hepmc2[..header_end], &hepmc2[header_end..]),
+        ),
+        write(
+            "junk_later.hepmc2",
+            &format!("{}{junk}{}", &hepmc2[..e30], &hepmc2[e30..]),
+        ),
+        write(
+            "junk_later.hepmc3",
+            &format!("{}{junk}{}", &h3[..h3_e30], &h3[h3_e30..]),
+        ),
+        write(
+            "junk_later.lhe",
+            &format!(
+                "{}<event>\n{junk}</event>\n{}",
+                &lhe[..lhe_e100],
+                &lhe[lhe_e100..]
+            ),
+        ),
+        write("cut_in_big_event.lhe", &lhe[..big_end - 5000]),
+        write("long_attribute.hepmc3", &long_attribute),
+    ];
+    for input in &cases {
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC3),
+            max_piece_bytes: SMALL_MAX_PIECE,
+            write: quirk_merge::io::WriteOptions {
+                // (the line is too long for Delphes)
+                no_line_limit: true,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let r = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts);
+        if input.ends_with("long_attribute.hepmc3") {
+            assert_eq!(r.unwrap().read, 50);
+        } else {
+            let e = r.expect_err(input);
+            assert!(e.contains(&format!("{input}:")), "{e}");
+        }
+    }
 }

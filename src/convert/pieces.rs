@@ -11,14 +11,25 @@
 //! the splitter did not count) is parsed again before it is written. The
 //! output, the errors and their positions are those of the sequential
 //! conversion.
+//!
+//! Where the splitter finds no event boundary within its bound (one event
+//! of more than 64 MiB, or lines that start no event: [`NoBoundary`]), the
+//! reading thread waits until everything before is written, then reads on
+//! from there itself with a reader of the rest of the input, in the exact
+//! context the commits left, and hands its events to the workers as the
+//! conversion of a pipe does ([`Stretch`]); past the bytes the splitter
+//! held, it cuts pieces again. An event of any size converts as on one
+//! thread, and an input that is no event file fails with the error of one
+//! thread, after bounded memory (the bound, and a line of at most 64 MiB).
 
 use super::{prepare_event, update_run, write_as_read, ConvertOptions, ConvertSummary};
-use crate::error::{Error, Position, Result};
+use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
-use crate::io::split::{Piece, Splitter};
+use crate::io::split::{Boundary, NoBoundary, Piece, Rest, Splitter};
 use crate::io::text::Fragment;
 use crate::io::{self, Format, Fragments, ReaderState};
 use crate::pipeline::ordered;
+use std::io::BufRead;
 use std::sync::{Arc, Mutex};
 
 /// Bytes per piece: about 1 MB of output, a millisecond or two of parsing.
@@ -54,6 +65,9 @@ struct Known {
 #[derive(Clone)]
 struct Ctx {
     input: usize,
+    /// Stretches of this input read on the reading thread before the piece
+    /// (a piece after one is predicted exactly, as an input's first).
+    segment: u64,
     /// Lines of this input before the piece.
     line: u64,
     /// Changes of `known` within this input.
@@ -75,6 +89,25 @@ struct Ctx {
     /// After a piece: the run written was taken from the reader's processes
     /// without a `C` line of the event itself.
     used_processes: bool,
+}
+
+/// An input read on from where no piece could be cut ([`NoBoundary`]):
+/// the reading thread reads its events and hands them on (for the workers
+/// to format), until it is past the bytes the splitter held.
+struct Stretch {
+    reader: Fragments<Rest>,
+    /// Events read (it goes back to pieces only after one).
+    events: u64,
+}
+
+/// What the conversion does with the event just read.
+enum Step {
+    /// None came: the piece or the input ended.
+    End,
+    /// Passed over (`--skip`).
+    Skipped,
+    /// To be written (prepared), with the run `Ctx::known`'s.
+    Write,
 }
 
 /// A thread's reader of pieces, for the (input, version) it was made for.
@@ -131,52 +164,82 @@ impl Pieces<'_> {
                 if !piece.last && reader.consumed() >= piece.len {
                     return Ok(());
                 }
-                let before = reader.names_generation();
-                let more = reader.read_event(event)?;
-                if reader.names_generation() != before {
-                    // the reader's state changed (weights; HepMC3 run lines and markers
-                    // between events, also after a piece's last event): later pieces
-                    // start from here
-                    at.version += 1;
-                    at.known = Arc::new(Known {
-                        reader: reader.state(),
-                        run: at.known.run.clone(),
-                    });
-                }
-                if !more {
-                    return Ok(());
-                }
-                at.events += 1;
-                at.read += 1;
-                if at.skip_left > 0 {
-                    at.skip_left -= 1;
-                    continue;
-                }
-                if at.known.run.is_none() && event.cross_section.is_none() {
-                    // the run written gets the processes of an earlier C line
-                    at.used_processes = true;
-                }
-                let known_names = at.known.run.as_ref().map(|r| &r.weight_names);
-                if known_names.is_none_or(|n| *n != reader.run_info().weight_names) {
-                    // what the sequential conversion does for every event (a no-op
-                    // when the names are those already known)
-                    let mut run = at.known.run.as_deref().cloned();
-                    update_run(&mut run, reader.run_info(), path, reader.names_change())?;
-                    if run.as_ref() != at.known.run.as_deref() {
-                        at.version += 1;
-                        at.known = Arc::new(Known {
-                            reader: reader.state(),
-                            run: run.map(Arc::new),
-                        });
+                match self.step(reader, event, at)? {
+                    Step::End => return Ok(()),
+                    Step::Skipped => {}
+                    Step::Write => {
+                        if let Some(run) = &at.known.run {
+                            emit(event, run)?;
+                        }
+                        at.written += 1;
                     }
                 }
-                prepare_event(event, self.combined_xs, self.renumber, at.written);
-                if let Some(run) = &at.known.run {
-                    emit(event, run)?;
-                }
-                at.written += 1;
             }
         })();
+        self.leave(reader, at, result.is_ok() && piece.last);
+        piece.bytes = reader.take();
+        if result.is_err() || at.version != key.1 {
+            // the reader is no longer in the state of `key`
+            local.reader = None;
+        }
+        result
+    }
+
+    /// Read the next event of input `at.input` into `event` and do with it
+    /// what the sequential conversion does, `at` following.
+    #[inline]
+    fn step<R: BufRead>(
+        &self,
+        reader: &mut Fragments<R>,
+        event: &mut Event,
+        at: &mut Ctx,
+    ) -> Result<Step> {
+        let before = reader.names_generation();
+        let more = reader.read_event(event)?;
+        if reader.names_generation() != before {
+            // the reader's state changed (weights; HepMC3 run lines and markers
+            // between events, also after a piece's last event): later pieces
+            // start from here
+            at.version += 1;
+            at.known = Arc::new(Known {
+                reader: reader.state(),
+                run: at.known.run.clone(),
+            });
+        }
+        if !more {
+            return Ok(Step::End);
+        }
+        at.events += 1;
+        at.read += 1;
+        if at.skip_left > 0 {
+            at.skip_left -= 1;
+            return Ok(Step::Skipped);
+        }
+        if at.known.run.is_none() && event.cross_section.is_none() {
+            // the run written gets the processes of an earlier C line
+            at.used_processes = true;
+        }
+        let known_names = at.known.run.as_ref().map(|r| &r.weight_names);
+        if known_names.is_none_or(|n| *n != reader.run_info().weight_names) {
+            // what the sequential conversion does for every event (a no-op
+            // when the names are those already known)
+            let mut run = at.known.run.as_deref().cloned();
+            let path = &self.inputs[at.input];
+            update_run(&mut run, reader.run_info(), path, reader.names_change())?;
+            if run.as_ref() != at.known.run.as_deref() {
+                at.version += 1;
+                at.known = Arc::new(Known {
+                    reader: reader.state(),
+                    run: run.map(Arc::new),
+                });
+            }
+        }
+        prepare_event(event, self.combined_xs, self.renumber, at.written);
+        Ok(Step::Write)
+    }
+
+    /// `at` where `reader` stopped reading (`ended`: at the end of the input, without an error).
+    fn leave<R: BufRead>(&self, reader: &Fragments<R>, at: &mut Ctx, ended: bool) {
         at.line = reader.lines_consumed();
         if let Some(p) = reader.run_processes() {
             if at.processes.as_deref().is_none_or(|q| q != p) {
@@ -184,8 +247,7 @@ impl Pieces<'_> {
                 at.saw_processes = true;
             }
         }
-        piece.bytes = reader.take();
-        if result.is_ok() && piece.last && at.known.run.is_none() {
+        if ended && at.known.run.is_none() {
             // nothing written from this input or before: the run is its reader's at its end
             at.used_processes = true;
             at.version += 1;
@@ -194,18 +256,15 @@ impl Pieces<'_> {
                 run: Some(Arc::new(reader.run_info().clone())),
             });
         }
-        if result.is_err() || at.version != key.1 {
-            // the reader is no longer in the state of `key`
-            local.reader = None;
-        }
-        result
     }
 
     /// See [`ordered::Chunks::rebase`].
     fn rebase_on(&self, assumed: &Ctx, after: &Ctx, now: &Ctx, ok: bool) -> Option<Ctx> {
-        if assumed.input != now.input {
+        if (assumed.input, assumed.segment) != (now.input, now.segment) {
             // an input's first piece: handed out after a barrier, from what
-            // the inputs before it left (exact)
+            // the inputs before it left (exact); so is the first after a
+            // stretch read on the reading thread (what `now` is, the commit
+            // may not know: events handed on, or none)
             return Some(after.clone());
         }
         // the weights known, and which events are passed over
@@ -296,9 +355,18 @@ impl ordered::Chunks for Pieces<'_> {
     }
 }
 
+/// How [`convert`] went about it (for tests).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Work {
+    /// Pieces parsed again at the commit.
+    pub redone: u64,
+    /// Stretches read on the reading thread ([`Stretch`]), and their events.
+    pub stretches: u64,
+    pub stretch_events: u64,
+}
+
 /// The conversion of [`super::convert`] with `--threads N` when
-/// [`applicable`] and without `-n`/`--chunk`; also how many pieces were
-/// parsed again at the commit.
+/// [`applicable`] and without `-n`/`--chunk`; also how it went about it.
 pub(super) fn convert(
     inputs: &[String],
     output: &str,
@@ -306,7 +374,7 @@ pub(super) fn convert(
     format: Format,
     skip: u64,
     input_formats: &[Format],
-) -> Result<(ConvertSummary, u64)> {
+) -> Result<(ConvertSummary, Work)> {
     let (_, combined_xs) = if inputs.len() > 1 {
         super::joined_run(inputs)?
     } else {
@@ -339,7 +407,13 @@ pub(super) fn convert(
     let mut opened = 0u64;
     let mut next_input = 0usize;
     let mut splitter: Option<Splitter> = None;
-    // the context predicted for the next piece
+    // how the current input is cut, and whether its events are counted
+    let (mut boundary, mut count) = (Boundary::ELine, false);
+    // the rest of the input after a piece that could not be cut (read once
+    // what was handed out before is written), and its reading
+    let mut uncut: Option<Rest> = None;
+    let mut stretch: Option<Stretch> = None;
+    // the context predicted for the next piece (exact in a stretch)
     let mut next: Option<Ctx> = None;
     let mut first_piece = false;
     let mut waited_for_input = false;
@@ -347,17 +421,86 @@ pub(super) fn convert(
     let mut writing = skip == 0;
     let mut barrier = false;
     let mut sync = false;
-    let source = |_: Event| -> Result<Option<ordered::Source<Piece, Ctx>>> {
+    let mut work = Work::default();
+    let source = |mut event: Event| -> Result<Option<ordered::Source<Piece, Ctx>>> {
         loop {
             if std::mem::take(&mut barrier) {
                 sync = true;
                 return Ok(Some(ordered::Source::Barrier));
             }
             if std::mem::take(&mut sync) {
-                // after a barrier: what the commits left is exact
+                // after a barrier: what the commits left is exact (unless no piece of
+                // this input was written: then it is what was known when it was opened)
                 if let Some(c) = pieces.latest.lock().ok().and_then(|g| g.clone()) {
-                    next = Some(c);
+                    if next.as_ref().is_none_or(|n| n.input == c.input) {
+                        next = Some(c);
+                    }
                 }
+            }
+            if let Some(rest) = uncut.take() {
+                let Some(ctx) = next.as_ref() else {
+                    return Err(Error::Usage("internal: a stretch without context".into()));
+                };
+                let path = &inputs[ctx.input];
+                let mut reader =
+                    Fragments::resume(rest, path, &ctx.known.reader, ctx.line, ctx.events);
+                if let Some(p) = &ctx.processes {
+                    reader.set_run_processes(p);
+                }
+                stretch = Some(Stretch { reader, events: 0 });
+                work.stretches += 1;
+                continue;
+            }
+            if let Some(s) = stretch.as_mut() {
+                let Some(ctx) = next.as_mut() else {
+                    return Err(Error::Usage("internal: a stretch without context".into()));
+                };
+                if s.events > 0 && s.reader.get_ref().unread_len() == 0 {
+                    // past the bytes the splitter held (and so past the event it could
+                    // not cut): pieces again, from what the stretch left (exact)
+                    let Some(s) = stretch.take() else { continue };
+                    pieces.leave(&s.reader, ctx, false);
+                    ctx.segment += 1;
+                    ctx.version += 1;
+                    ctx.known = Arc::new(Known {
+                        reader: s.reader.state(),
+                        run: ctx.known.run.clone(),
+                    });
+                    ordered::Chunks::committed(&pieces, ctx);
+                    let (ahead, mut rest) = s.reader.into_inner().into_inner();
+                    let at = ahead.position() as usize;
+                    let mut ahead = ahead.into_inner();
+                    ahead.drain(..at.min(ahead.len()));
+                    rest.unread(ahead);
+                    splitter = Some(Splitter::resume(rest, boundary, count).max_piece(max_piece));
+                    continue;
+                }
+                match pieces.step(&mut s.reader, &mut event, ctx)? {
+                    Step::End => {
+                        pieces.leave(&s.reader, ctx, true);
+                        ordered::Chunks::committed(&pieces, ctx);
+                        stretch = None;
+                        next_input += 1;
+                    }
+                    Step::Skipped => {
+                        s.events += 1;
+                        work.stretch_events += 1;
+                    }
+                    Step::Write => {
+                        s.events += 1;
+                        work.stretch_events += 1;
+                        writing = true;
+                        let run = ctx.known.run.clone().unwrap_or_default();
+                        ctx.written += 1;
+                        return Ok(Some(ordered::Source::Item(ordered::Item {
+                            index: ctx.read - 1,
+                            event,
+                            jets: None,
+                            run,
+                        })));
+                    }
+                }
+                continue;
             }
             let Some(split) = splitter.as_mut() else {
                 let Some(path) = inputs.get(next_input) else {
@@ -371,9 +514,10 @@ pub(super) fn convert(
                 waited_for_input = false;
                 let reader = io::open_reader(path)?;
                 opened += 1;
-                let (state, lines, boundary, rest) = reader.into_pieces().ok_or_else(|| {
+                let (state, lines, cut, rest) = reader.into_pieces().ok_or_else(|| {
                     Error::Usage(format!("internal: {path} cannot be read in pieces"))
                 })?;
+                boundary = cut;
                 let header_processes = match &state {
                     ReaderState::HepMC2(run) => Some(Arc::new(run.processes.clone())),
                     _ => None,
@@ -381,6 +525,7 @@ pub(super) fn convert(
                 let before = next.as_ref();
                 next = Some(Ctx {
                     input: next_input,
+                    segment: 0,
                     line: lines,
                     version: 0,
                     events: 0,
@@ -396,7 +541,7 @@ pub(super) fn convert(
                     used_processes: false,
                 });
                 // events are predicted only where positions matter for more than errors
-                let count = pieces.numbered[next_input] || opts.renumber || skip > 0;
+                count = pieces.numbered[next_input] || opts.renumber || skip > 0;
                 splitter = Some(Splitter::new(rest, boundary, count).max_piece(max_piece));
                 first_piece = true;
                 continue;
@@ -415,16 +560,17 @@ pub(super) fn convert(
                 (false, 0) => PIECE_BYTES,
                 (false, n) => n,
             };
-            let piece = split
-                .next_piece(target, spare)
-                .map_err(|message| Error::Parse {
-                    pos: Position {
-                        source: Arc::from(inputs[next_input].as_str()),
-                        line: 0,
-                        event: 0,
-                    },
-                    message,
-                })?;
+            let piece = match split.next_piece(target, spare) {
+                Ok(piece) => piece,
+                Err(NoBoundary) => {
+                    // read on from here on this thread once the pieces before are
+                    // written (their context is then exact)
+                    uncut = splitter.take().map(Splitter::into_rest);
+                    first_piece = false;
+                    barrier = true;
+                    continue;
+                }
+            };
             let Some(piece) = piece else {
                 splitter = None;
                 next_input += 1;
@@ -477,7 +623,8 @@ pub(super) fn convert(
         inputs: opened,
         stopped_early: false,
     };
-    Ok((summary, pieces.redone.into_inner()))
+    work.redone = pieces.redone.into_inner();
+    Ok((summary, work))
 }
 
 #[cfg(test)]
@@ -485,6 +632,11 @@ mod tests {
     use super::*;
 
     fn run(input: &str, opts: ConvertOptions) -> (ConvertSummary, u64) {
+        let (s, work) = run_work(input, opts);
+        (s, work.redone)
+    }
+
+    fn run_work(input: &str, opts: ConvertOptions) -> (ConvertSummary, Work) {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out.hepmc3");
         let opts = ConvertOptions {
@@ -565,5 +717,43 @@ mod tests {
         let (s, redone) = run(commented.to_str().unwrap(), renumber());
         assert_eq!(s.read, 1000);
         assert!(redone > 0);
+    }
+
+    /// An event larger than a piece may be (10 000 particles, about 1 MB,
+    /// where the bound is lowered to 64 kB) is read on the reading thread,
+    /// alone: pieces end before it and go on after it (the bytes are
+    /// checked in tests/parallel.rs).
+    #[test]
+    fn an_event_larger_than_a_piece_alone_is_read_on_the_reading_thread() {
+        let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+        let text = std::fs::read_to_string(fixtures.join("quirk_pairs_m1000.lhe")).unwrap();
+        let at = text.match_indices("<event>\n").nth(499).unwrap().0 + 8;
+        let end = at + text[at..].find("</event>").unwrap();
+        let (head, particles) = text[at..end].split_once('\n').unwrap();
+        let (n, rest) = head.trim_start().split_once(' ').unwrap();
+        let mut big = format!(
+            " {} {rest}\n{particles}",
+            n.parse::<u32>().unwrap() + 10_000
+        );
+        for k in 0..10_000 {
+            big.push_str(&format!(
+                " 211 1 1 2 0 0 {} 0.2 0.3 1.0 0.13957 0 9\n",
+                0.1 + f64::from(k) * 1e-3
+            ));
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("big.lhe");
+        std::fs::write(&input, format!("{}{big}{}", &text[..at], &text[end..])).unwrap();
+        let opts = ConvertOptions {
+            max_piece_bytes: 64 << 10,
+            ..Default::default()
+        };
+        let (s, work) = run_work(input.to_str().unwrap(), opts);
+        assert_eq!(s.read, 1000);
+        assert_eq!(
+            (work.stretches, work.stretch_events, work.redone),
+            (1, 1, 0),
+            "{work:?}"
+        );
     }
 }

@@ -74,14 +74,16 @@ pub enum ReaderState {
     HepMC3(hepmc3::reader::Snapshot),
 }
 
-/// A reader of pieces of an input ([`split::Piece`]) in a [`ReaderState`].
-pub enum Fragments {
+/// A reader of pieces of an input ([`split::Piece`]) in a [`ReaderState`];
+/// over `R`, of the rest of an input from where a piece would start
+/// ([`Fragments::resume`]: where the input cannot be cut).
+pub enum Fragments<R = std::io::Empty> {
     /// HepMC2.
-    HepMC2(hepmc2::Reader<std::io::Empty>),
+    HepMC2(hepmc2::Reader<R>),
     /// LHE.
-    Lhe(lhe::Reader<std::io::Empty>),
+    Lhe(lhe::Reader<R>),
     /// HepMC3.
-    HepMC3(hepmc3::Reader<std::io::Empty>),
+    HepMC3(hepmc3::Reader<R>),
 }
 
 impl Fragments {
@@ -93,6 +95,48 @@ impl Fragments {
             }
             ReaderState::Lhe(s) => Fragments::Lhe(lhe::Reader::fragments(source, s)),
             ReaderState::HepMC3(s) => Fragments::HepMC3(hepmc3::Reader::fragments(source, s)),
+        }
+    }
+}
+
+impl<R: BufRead> Fragments<R> {
+    /// A reader of `inner`, the rest of the input `source` from where a
+    /// piece would start: `line` lines and `events` events into it, in
+    /// `state`. Its events and errors are those of a reader of the whole input.
+    pub fn resume(inner: R, source: &str, state: &ReaderState, line: u64, events: u64) -> Self {
+        match state {
+            ReaderState::HepMC2(run) => Fragments::HepMC2(hepmc2::Reader::resume(
+                inner,
+                source,
+                run.clone(),
+                line,
+                events,
+            )),
+            ReaderState::Lhe(s) => {
+                Fragments::Lhe(lhe::Reader::resume(inner, source, s, line, events))
+            }
+            ReaderState::HepMC3(s) => {
+                Fragments::HepMC3(hepmc3::Reader::resume(inner, source, s, line, events))
+            }
+        }
+    }
+
+    /// The input of [`Fragments::resume`].
+    pub fn get_ref(&self) -> &R {
+        match self {
+            Fragments::HepMC2(r) => r.get_ref(),
+            Fragments::Lhe(r) => r.get_ref(),
+            Fragments::HepMC3(r) => r.get_ref(),
+        }
+    }
+
+    /// The input of [`Fragments::resume`], with the bytes read ahead and not
+    /// yet parsed in front of it.
+    pub fn into_inner(self) -> std::io::Chain<std::io::Cursor<Vec<u8>>, R> {
+        match self {
+            Fragments::HepMC2(r) => r.into_inner(),
+            Fragments::Lhe(r) => r.into_inner(),
+            Fragments::HepMC3(r) => r.into_inner(),
         }
     }
 

@@ -13,10 +13,16 @@
 //! (the readers of the pieces count them); the number of events of a piece,
 //! when asked for, is a prediction from its boundary lines (a reader of the
 //! piece counts them for certain).
+//!
+//! Where no split point comes within [`Splitter::max_piece`] bytes (one
+//! event that large, or lines that are no event starts), the splitter gives
+//! up ([`NoBoundary`]) and hands back what it read in front of the rest of
+//! the input ([`Splitter::into_rest`]), for a reader that takes the input as
+//! it comes; a splitter may go on after it ([`Splitter::resume`]).
 
 use crate::io::text::is_space;
 use memchr::memmem;
-use std::io::Read;
+use std::io::{BufRead, Read};
 
 /// How a split point is recognised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -67,9 +73,96 @@ impl ReadError {
     }
 }
 
+/// [`Splitter::next_piece`] found no split point within [`Splitter::max_piece`]
+/// bytes: the rest of the input ([`Splitter::into_rest`]) is to be read as
+/// it comes, by a reader that decides where its events end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NoBoundary;
+
+/// What is left of an input: bytes already read from it and handed back
+/// ([`Rest::unread`]), then the input itself. Splitters and the readers of
+/// [`NoBoundary`] stretches read through it, and hand back what they read
+/// ahead into it, so that the input stays one layer deep however often it
+/// changes hands.
+pub struct Rest {
+    head: Vec<u8>,
+    pos: usize,
+    inner: Box<dyn Read + Send>,
+}
+
+impl Rest {
+    /// All of `inner`.
+    pub fn new(inner: Box<dyn Read + Send>) -> Self {
+        Rest {
+            head: Vec::new(),
+            pos: 0,
+            inner,
+        }
+    }
+
+    /// Put `bytes` back in front of what is left (they were read from it).
+    pub fn unread(&mut self, mut bytes: Vec<u8>) {
+        if self.pos < self.head.len() {
+            bytes.extend_from_slice(&self.head[self.pos..]);
+        }
+        self.head = bytes;
+        self.pos = 0;
+    }
+
+    /// Bytes handed back and not read again yet.
+    pub fn unread_len(&self) -> usize {
+        self.head.len() - self.pos
+    }
+
+    /// Once the bytes handed back are read, their memory goes (a piece's worth of them).
+    fn drop_read_head(&mut self) {
+        if self.pos == self.head.len() && !self.head.is_empty() {
+            self.head = Vec::new();
+            self.pos = 0;
+        }
+    }
+}
+
+impl Read for Rest {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.pos < self.head.len() {
+            let n = buf.len().min(self.head.len() - self.pos);
+            buf[..n].copy_from_slice(&self.head[self.pos..self.pos + n]);
+            self.pos += n;
+            self.drop_read_head();
+            return Ok(n);
+        }
+        self.inner.read(buf)
+    }
+}
+
+impl BufRead for Rest {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        if self.pos == self.head.len() {
+            // (the readers read blocks into buffers of their own: not the usual way)
+            let mut block = vec![0; 64 << 10];
+            let n = loop {
+                match self.inner.read(&mut block) {
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    r => break r?,
+                }
+            };
+            block.truncate(n);
+            self.head = block;
+            self.pos = 0;
+        }
+        Ok(&self.head[self.pos..])
+    }
+
+    fn consume(&mut self, n: usize) {
+        self.pos = (self.pos + n).min(self.head.len());
+        self.drop_read_head();
+    }
+}
+
 /// Cuts an input into [`Piece`]s.
 pub struct Splitter {
-    inner: Box<dyn Read + Send>,
+    inner: Rest,
     boundary: Boundary,
     /// Bytes read and not yet handed out, `carry[..filled]`; they start at
     /// a line start. The rest of `carry` is initialised room for reads (it
@@ -88,6 +181,11 @@ impl Splitter {
     /// Split what `inner` still holds (it starts at a line start); with
     /// `count`, predict the events of each piece.
     pub fn new(inner: Box<dyn Read + Send>, boundary: Boundary, count: bool) -> Self {
+        Self::resume(Rest::new(inner), boundary, count)
+    }
+
+    /// [`Splitter::new`] on what is left of an input (it starts at a line start).
+    pub fn resume(inner: Rest, boundary: Boundary, count: bool) -> Self {
         Splitter {
             inner,
             boundary,
@@ -106,6 +204,15 @@ impl Splitter {
     pub fn max_piece(mut self, bytes: usize) -> Self {
         self.max_piece = bytes;
         self
+    }
+
+    /// After [`NoBoundary`]: the rest of the input, the bytes read and not
+    /// handed out in pieces first (they start at a line start).
+    pub fn into_rest(mut self) -> Rest {
+        let mut carry = std::mem::take(&mut self.carry);
+        carry.truncate(self.filled);
+        self.inner.unread(carry);
+        self.inner
     }
 
     /// Read up to `n` more bytes into the carry; false at the end of input
@@ -233,19 +340,23 @@ impl Splitter {
     }
 
     /// The next piece of about `target` bytes or more (the buffer `spare` is
-    /// reused for what follows it); `None` after the last piece. An input
-    /// with no split point within [`Splitter::max_piece`] bytes is an error
-    /// (the message says what was expected).
+    /// reused for what follows it); `None` after the last piece.
+    /// [`NoBoundary`] when no split point comes within
+    /// [`Splitter::max_piece`] bytes (the piece is not cut, its bytes are
+    /// kept for [`Splitter::into_rest`]).
     pub fn next_piece(
         &mut self,
         target: usize,
         mut spare: Vec<u8>,
-    ) -> std::result::Result<Option<Piece>, String> {
+    ) -> std::result::Result<Option<Piece>, NoBoundary> {
         if self.done {
             return Ok(None);
         }
         let mut from = target.max(1);
-        while self.filled < from && self.read_more(READ_STEP.max(from - self.filled)) {}
+        // (reads of at most the bound, so that a bound lowered below a read is
+        // met where it says: tests of events beyond it stay small)
+        let step = READ_STEP.min(self.max_piece.max(1));
+        while self.filled < from && self.read_more(step.max(from - self.filled)) {}
         loop {
             if let Some(at) = self.find_split(from) {
                 // the next piece's first line, complete
@@ -293,17 +404,10 @@ impl Splitter {
                 }));
             }
             if self.filled > self.max_piece {
-                return Err(format!(
-                    "no event boundary within {} MiB ({}): the input cannot be cut for parallel parsing; use --threads 1",
-                    self.max_piece >> 20,
-                    match self.boundary {
-                        Boundary::ELine => "expected a line starting with 'E '",
-                        Boundary::IndentedELine => "expected a line starting with 'E ', indented or not",
-                        Boundary::Lhe => "expected '<event>' at the start of the line after '</event>'",
-                    }
-                ));
+                // (never at the end of input: that is the last piece, above)
+                return Err(NoBoundary);
             }
-            self.read_more(READ_STEP);
+            self.read_more(step);
         }
     }
 }
@@ -492,7 +596,7 @@ mod tests {
     }
 
     #[test]
-    fn no_boundary_is_an_error_and_read_errors_end_the_last_piece() {
+    fn read_errors_end_the_last_piece() {
         struct Fails(bool);
         impl Read for Fails {
             fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -508,10 +612,56 @@ mod tests {
         assert!(p.last && &p.bytes[..p.end] == b"E 1\nP " && p.events == 1);
         assert_eq!(p.read_error.unwrap().to_io().to_string(), "disk on fire");
         assert!(s.next_piece(1, Vec::new()).unwrap().is_none());
+    }
 
-        let big = std::io::repeat(b'x').take(MAX_PIECE as u64 + (1 << 20));
-        let mut s = Splitter::new(Box::new(big), Boundary::ELine, false);
-        let e = s.next_piece(1, Vec::new()).err().unwrap();
-        assert!(e.contains("no event boundary within 64 MiB"), "{e}");
+    /// No split point within the bound (an event of 30 kB here, pieces of at
+    /// most 10 kB): nothing is cut, and the rest of the input comes back
+    /// whole, what the splitter read in front; a reader of it hands back
+    /// what it read ahead, and a splitter goes on from there.
+    #[test]
+    fn no_boundary_hands_back_the_rest_of_the_input() {
+        let mut text = b"E 1\nP 1\n".to_vec();
+        for _ in 0..5000 {
+            text.extend_from_slice(b"P 2 3\n");
+        }
+        let first = text.len();
+        text.extend_from_slice(b"E 2\nP 3\nE 3\nP 4\n");
+        let split = |step: usize| {
+            let input = Box::new(Trickle(text.clone(), 0, step));
+            let mut s = Splitter::new(input, Boundary::ELine, true).max_piece(10_000);
+            assert_eq!(s.next_piece(1, Vec::new()).err(), Some(NoBoundary));
+            s.into_rest()
+        };
+        // (reads of fewer bytes than the event: a read that holds it and the
+        // next line finds the boundary, bound or not)
+        for step in [1, 7, 4096] {
+            let mut rest = split(step);
+            assert!(rest.unread_len() > 10_000, "step {step}");
+            let mut all = Vec::new();
+            rest.read_to_end(&mut all).unwrap();
+            assert!(all == text, "step {step}");
+
+            let mut rest = split(step);
+            let mut read = vec![0; first + 3];
+            rest.read_exact(&mut read).unwrap();
+            assert_eq!(&read[first..], b"E 2");
+            rest.unread(read[first..].to_vec());
+            let mut s = Splitter::resume(rest, Boundary::ELine, true);
+            let p = s.next_piece(1, Vec::new()).unwrap().unwrap();
+            assert_eq!(&p.bytes[..p.end], b"E 2\nP 3\nE 3\n");
+            assert_eq!((p.len, p.events, p.last), (8, 1, false));
+            let p = s.next_piece(1, Vec::new()).unwrap().unwrap();
+            assert_eq!(&p.bytes[..p.end], b"E 3\nP 4\n");
+            assert!(p.last);
+            assert!(s.next_piece(1, Vec::new()).unwrap().is_none());
+        }
+        // read as a buffered reader
+        let mut rest = split(4096);
+        let mut lines = 0;
+        let mut line = String::new();
+        while std::io::BufRead::read_line(&mut rest, &mut line).unwrap() > 0 {
+            lines += 1;
+        }
+        assert_eq!(lines, 5006);
     }
 }

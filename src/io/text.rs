@@ -136,6 +136,13 @@ impl<R: BufRead> LineReader<R> {
         self.pending_error = read_error;
     }
 
+    /// Number the lines from `line + 1`: the inner reader starts `line`
+    /// lines into the input (a reader of the rest of an input, from a piece
+    /// boundary on).
+    pub fn set_lines_before(&mut self, line: u64) {
+        self.line = line;
+    }
+
     /// True when the current line is the next piece's (see [`LineReader::reset_fragment`]):
     /// a reader of the piece sees it, but must not start an event there.
     pub fn beyond_fragment(&self) -> bool {

@@ -105,6 +105,17 @@ impl<R: BufRead> Reader<R> {
         Ok(reader)
     }
 
+    /// A reader of the rest of an input, `inner`, which starts where a
+    /// piece would ([`Reader::reset_fragment`]): `line` lines and `events`
+    /// events into the input, whose header and earlier events left `run`.
+    pub fn resume(inner: R, source: &str, run: RunInfo, line: u64, events: u64) -> Self {
+        let mut reader = Self::without_header(inner, source, run);
+        reader.lines.set_lines_before(line);
+        reader.lines.event = events;
+        reader.events_read = events;
+        reader
+    }
+
     fn without_header(inner: R, source: &str, run: RunInfo) -> Self {
         Reader {
             lines: LineReader::new(inner, source),

@@ -81,8 +81,24 @@ impl Reader<std::io::Empty> {
     /// A reader of pieces of an input ([`Reader::reset_fragment`]) in the
     /// state another reader of it was in.
     pub fn fragments(source: &str, snapshot: &Snapshot) -> Self {
+        Self::with_snapshot(std::io::empty(), source, snapshot)
+    }
+}
+
+impl<R: BufRead> Reader<R> {
+    /// A reader of the rest of an input, `inner`, which starts where a
+    /// piece would ([`Reader::reset_fragment`]): `line` lines and `events`
+    /// events into the input, in the state `snapshot`.
+    pub fn resume(inner: R, source: &str, snapshot: &Snapshot, line: u64, events: u64) -> Self {
+        let mut reader = Self::with_snapshot(inner, source, snapshot);
+        reader.lines.set_lines_before(line);
+        reader.start_at(line, events);
+        reader
+    }
+
+    fn with_snapshot(inner: R, source: &str, snapshot: &Snapshot) -> Self {
         Reader {
-            lines: LineReader::new(std::io::empty(), source),
+            lines: LineReader::new(inner, source),
             run: snapshot.run.clone(),
             links: Box::default(),
             events: 0,
@@ -183,10 +199,16 @@ impl<R: BufRead> Reader<R> {
     /// between events, `events` events into the input. Lines and events are
     /// numbered as in the whole input.
     pub fn reset_fragment(&mut self, fragment: crate::io::text::Fragment, events: u64) {
-        if let Some((before, behind)) = self.names_change_behind.take() {
-            self.names_change = Some((before, fragment.line.saturating_sub(behind)));
-        }
+        let line = fragment.line;
         self.lines.reset_fragment(fragment);
+        self.start_at(line, events);
+    }
+
+    /// Go on `line` lines and `events` events into the input.
+    fn start_at(&mut self, line: u64, events: u64) {
+        if let Some((before, behind)) = self.names_change_behind.take() {
+            self.names_change = Some((before, line.saturating_sub(behind)));
+        }
         self.lines.event = events;
         self.events = events;
         self.failed = false;

@@ -187,15 +187,31 @@ impl Reader<std::io::Empty> {
     /// A reader of pieces of an input ([`Reader::reset_fragment`]) in the
     /// state another reader of it was in.
     pub fn fragments(source: &str, snapshot: &Snapshot) -> Self {
-        Reader {
-            lines: LineReader::new(std::io::empty(), source),
-            run: snapshot.run.clone(),
-            state: snapshot.state.clone(),
-        }
+        Self::with_snapshot(std::io::empty(), source, snapshot)
     }
 }
 
 impl<R: BufRead> Reader<R> {
+    /// A reader of the rest of an input, `inner`, which starts where a
+    /// piece would ([`Reader::reset_fragment`]): `line` lines and `events`
+    /// events into the input, in the state `snapshot`.
+    pub fn resume(inner: R, source: &str, snapshot: &Snapshot, line: u64, events: u64) -> Self {
+        let mut reader = Self::with_snapshot(inner, source, snapshot);
+        reader.lines.set_lines_before(line);
+        reader.lines.event = events;
+        reader.state.events = events;
+        reader.state.done = false;
+        reader
+    }
+
+    fn with_snapshot(inner: R, source: &str, snapshot: &Snapshot) -> Self {
+        Reader {
+            lines: LineReader::new(inner, source),
+            run: snapshot.run.clone(),
+            state: snapshot.state.clone(),
+        }
+    }
+
     /// Read everything of `inner` up to and including `</init>`; `source` names the input in errors.
     pub fn new(inner: R, source: &str) -> Result<Self> {
         let mut lines = LineReader::new(inner, source);
