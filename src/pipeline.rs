@@ -604,21 +604,36 @@ pub(crate) mod ordered {
         outcomes: Vec<Outcome<R>>,
         failure: Option<Error>,
         header: Option<Vec<u8>>,
-        /// The runs of the first and the last event written into `bytes`.
-        runs: Runs,
+        /// What went into `bytes`.
+        wrote: Wrote,
     }
 
-    /// The runs of the first and the last event a batch wrote: the commit
-    /// declares weight names that grew before the first (a worker's writer
-    /// sees the events of its batch only), the last is in force after it.
-    type Runs = Option<(Arc<RunInfo>, Arc<RunInfo>)>;
+    /// What a batch wrote, for what only the in-order commit knows (a
+    /// worker's writer sees the events of its batch only): the runs of its
+    /// first and last event (weight names that grew at the first are
+    /// declared before it; the last's are in force after it), how many
+    /// events, and the number of the event the writer refused (named then
+    /// by its place in the output, as the sequential writer names it).
+    #[derive(Default)]
+    struct Wrote {
+        runs: Option<(Arc<RunInfo>, Arc<RunInfo>)>,
+        first_number: i64,
+        events: u64,
+        refused: Option<i64>,
+    }
 
-    /// Record that an event of `run` was written after those of `runs`.
-    fn note_run(runs: &mut Runs, run: &Arc<RunInfo>) {
-        match runs {
-            None => *runs = Some((Arc::clone(run), Arc::clone(run))),
-            Some((_, last)) if !Arc::ptr_eq(last, run) => *last = Arc::clone(run),
-            Some(_) => {}
+    impl Wrote {
+        /// An event of `run` was written after the others.
+        fn event(&mut self, ev: &Event, run: &Arc<RunInfo>) {
+            match &mut self.runs {
+                None => {
+                    self.runs = Some((Arc::clone(run), Arc::clone(run)));
+                    self.first_number = ev.number;
+                }
+                Some((_, last)) if !Arc::ptr_eq(last, run) => *last = Arc::clone(run),
+                Some(_) => {}
+            }
+            self.events += 1;
         }
     }
 
@@ -668,6 +683,8 @@ pub(crate) mod ordered {
         ctx: Option<C::Ctx>,
         /// The run of the last event written.
         run: Option<Arc<RunInfo>>,
+        /// Events written.
+        events: u64,
     }
 
     /// Input events processed, for the reading thread to read into again, and
@@ -731,19 +748,30 @@ pub(crate) mod ordered {
         ctx: &C::Ctx,
         want_header: bool,
         spec: &OutputSpec,
-    ) -> (C::Ctx, Option<Vec<u8>>, Option<Error>, Runs) {
+    ) -> (C::Ctx, Option<Vec<u8>>, Option<Error>, Wrote) {
         let mut header = None;
-        let mut runs = None;
+        let mut wrote = Wrote::default();
         mem.continue_after(None);
-        let (after, result) = chunks.expand(local, chunk, ctx, &mut |ev, run| {
-            let h = format_event(mem, ev, run, want_header && header.is_none(), spec)?;
-            if h.is_some() {
-                header = h;
+        let (after, result) = chunks.expand(local, chunk, ctx, &mut |ev, run| match format_event(
+            mem,
+            ev,
+            run,
+            want_header && header.is_none(),
+            spec,
+        ) {
+            Ok(h) => {
+                if h.is_some() {
+                    header = h;
+                }
+                wrote.event(ev, run);
+                Ok(())
             }
-            note_run(&mut runs, run);
-            Ok(())
+            Err(e) => {
+                wrote.refused = Some(ev.number);
+                Err(e)
+            }
         });
-        (after, header, result.err(), runs)
+        (after, header, result.err(), wrote)
     }
 
     impl<S, R, A, P, K, C> Shared<'_, S, R, A, P, K, C>
@@ -817,7 +845,7 @@ pub(crate) mod ordered {
         fn run_batch(&self, local: &mut Local<S, C::Local>, mut batch: Batch<C>) {
             let want_header = !self.header_done.load(Ordering::Relaxed);
             if let Some((mut chunk, ctx)) = batch.chunk.take() {
-                let (after, header, failure, runs) = expand_chunk(
+                let (after, header, failure, wrote) = expand_chunk(
                     self.chunks,
                     &mut local.chunk,
                     &mut local.mem,
@@ -837,14 +865,14 @@ pub(crate) mod ordered {
                         outcomes: Vec::new(),
                         failure,
                         header,
-                        runs,
+                        wrote,
                     },
                 );
             }
             let mut header = None;
             let mut outcomes = Vec::with_capacity(batch.items.len());
             let mut failure = None;
-            let mut runs = None;
+            let mut wrote = Wrote::default();
             local.mem.continue_after(None);
             for item in &mut batch.items {
                 match (self.process)(&mut local.state, item, &mut local.out) {
@@ -859,10 +887,11 @@ pub(crate) mod ordered {
                             if h.is_some() {
                                 header = h;
                             }
-                            note_run(&mut runs, &item.run);
+                            wrote.event(&local.out, &item.run);
                             outcomes.push(Outcome::Done(r));
                         }
                         Err(e) => {
+                            wrote.refused = Some(local.out.number);
                             failure = Some(e);
                             break;
                         }
@@ -899,7 +928,7 @@ pub(crate) mod ordered {
                     outcomes,
                     failure,
                     header,
-                    runs,
+                    wrote,
                 },
             );
         }
@@ -946,7 +975,7 @@ pub(crate) mod ordered {
                     (Some(now), Some(None)) => {
                         // parsed in a context that turned out otherwise: again, in the right one
                         // (into this thread's memory writer, empty between batches)
-                        let (after, header, failure, runs) = expand_chunk(
+                        let (after, header, failure, wrote) = expand_chunk(
                             self.chunks,
                             &mut local.chunk,
                             &mut local.mem,
@@ -960,7 +989,7 @@ pub(crate) mod ordered {
                         d.bytes = redone;
                         d.header = header;
                         d.failure = failure;
-                        d.runs = runs;
+                        d.wrote = wrote;
                         after
                     }
                     (_, Some(Some(rebased))) => rebased,
@@ -988,14 +1017,32 @@ pub(crate) mod ordered {
                 c.writer = Some(w);
             }
             if let Some(w) = c.writer.as_mut() {
-                if let (Some(before), Some((first, _))) = (&c.run, &d.runs) {
+                if let (Some(before), Some((first, _))) = (&c.run, &d.wrote.runs) {
                     // weight names that grew at the batch's first event
                     w.continue_after(Some(before));
-                    w.declare_weight_names(first)?;
+                    let context = crate::io::output_event_context(
+                        self.spec.format,
+                        c.events + 1,
+                        d.wrote.first_number,
+                    );
+                    w.declare_weight_names(first, context)?;
                 }
                 w.write_raw(&d.bytes)?;
             }
-            if let Some((_, last)) = d.runs {
+            if let (Some(number), Some(Error::Event { context, .. })) =
+                (d.wrote.refused, d.failure.as_mut())
+            {
+                // the writer's refusal, named by the event's place in the output
+                if context.starts_with(&crate::io::output_event_prefix(self.spec.format)) {
+                    *context = crate::io::output_event_context(
+                        self.spec.format,
+                        c.events + d.wrote.events + 1,
+                        number,
+                    );
+                }
+            }
+            c.events += d.wrote.events;
+            if let Some((_, last)) = d.wrote.runs {
                 c.run = Some(last);
             }
             if let Some(p) = c.pools.get_mut(d.owner) {
@@ -1092,6 +1139,7 @@ pub(crate) mod ordered {
             error: None,
             ctx: None,
             run: None,
+            events: 0,
         });
         let shared = Shared {
             spec,

@@ -1097,6 +1097,54 @@ fn weight_names_that_change_within_an_input_are_named_where() {
     );
 }
 
+/// An event the writer refuses (here a HepMC3 attribute line too long for
+/// Delphes, at event 31) is named by its place in the output and its
+/// number, on every thread count and piece size, in pieces and in the
+/// pipeline that reads on one thread (`-n`): a worker's writer counted only
+/// the events it had formatted itself ("event 22 (number 31)" on two threads).
+#[test]
+fn an_event_the_writer_refuses_is_named_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.hepmc2");
+    std::fs::write(&plain, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    let h3 = dir.path().join("plain.hepmc3");
+    convert::convert(
+        &[plain.to_str().unwrap().to_string()],
+        h3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(&h3).unwrap();
+    let e31 = text.match_indices("\nE ").nth(30).unwrap().0 + 1;
+    let u = e31 + text[e31..].find("\nU ").unwrap() + 1;
+    let after_u = u + text[u..].find('\n').unwrap() + 1;
+    let long = format!(
+        "{}A 0 note {}\n{}",
+        &text[..after_u],
+        "x".repeat(20_000),
+        &text[after_u..]
+    );
+    let input = dir.path().join("long_note.hepmc3");
+    std::fs::write(&input, &long).unwrap();
+    let inputs = [input.to_str().unwrap().to_string()];
+    let number: i64 = text[e31 + 2..].split(' ').next().unwrap().parse().unwrap();
+    let expected = format!("HepMC3 output, event 31 (number {number}): the line 'A 0 note x");
+    for max_events in [None, Some(1000)] {
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC3),
+            max_events,
+            ..Default::default()
+        };
+        let e = convert_in_pieces(dir.path(), &inputs, "out", &opts).unwrap_err();
+        assert!(e.contains(&expected), "{e}\nexpected {expected}");
+        // the merge of the pipeline with a skip: event 31 is the 21st written
+        let opts = ConvertOptions { skip: 10, ..opts };
+        let e = convert_in_pieces(dir.path(), &inputs, "out", &opts).unwrap_err();
+        let expected = expected.replace("event 31 ", "event 21 ");
+        assert!(e.contains(&expected), "{e}\nexpected {expected}");
+    }
+}
+
 /// Every HepMC2, HepMC3 and LHE file of the corpus, real and hostile: converted in
 /// pieces of one event and of a few kB, and with pieces of at most 4 kB,
 /// the bytes or the error of the sequential run.

@@ -367,6 +367,25 @@ pub fn open_reader(path: &str) -> Result<AnyReader> {
     AnyReader::new(input, format)
 }
 
+/// The context of an error about an event a writer cannot write: the
+/// output's format, the event's place in the output (1-based) and its
+/// number. One wording for the writers and for the pipeline, which names
+/// the place that a worker's writer does not know.
+pub fn output_event_context(format: Format, index: u64, number: i64) -> String {
+    format!("{}{index} (number {number})", output_event_prefix(format))
+}
+
+/// How [`output_event_context`] begins for `format`.
+pub fn output_event_prefix(format: Format) -> String {
+    let title = match format {
+        Format::HepMC2 => "HepMC2",
+        Format::HepMC3 => "HepMC3",
+        Format::Lhe => "LHE",
+        _ => format.name(),
+    };
+    format!("{title} output, event ")
+}
+
 /// A writer of any output format.
 pub enum AnyWriter {
     /// LHE.
@@ -500,9 +519,9 @@ impl AnyWriter {
     /// `run` that the output has not declared (HepMC3: a `W` line; the
     /// other formats: nothing). For the pipeline's in-order writer, before
     /// a batch formatted apart (see [`AnyWriter::continue_after`]).
-    pub fn declare_weight_names(&mut self, run: &RunInfo) -> Result<()> {
+    pub fn declare_weight_names(&mut self, run: &RunInfo, context: String) -> Result<()> {
         match self {
-            AnyWriter::HepMC3(w) => w.declare_weight_names(run),
+            AnyWriter::HepMC3(w) => w.declare_weight_names(run, context),
             _ => Ok(()),
         }
     }

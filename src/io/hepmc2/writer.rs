@@ -136,10 +136,10 @@ impl<W: Write> Writer<W> {
 
     fn event_error(&self, event: &Event, message: impl Into<String>) -> Error {
         Error::Event {
-            context: format!(
-                "HepMC2 output, event {} (number {})",
+            context: crate::io::output_event_context(
+                crate::io::Format::HepMC2,
                 self.events_written + 1,
-                event.number
+                event.number,
             ),
             message: message.into(),
         }

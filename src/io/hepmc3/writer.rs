@@ -308,13 +308,20 @@ impl<W: Write> Writer<W> {
 
     /// Write to the output the `W` line of the names of `run` beyond those
     /// in force (see [`Self::continue_after`]); nothing when there are none.
-    pub fn declare_weight_names(&mut self, run: &RunInfo) -> Result<()> {
+    /// `context` names the event they come before, for the error of a line
+    /// too long.
+    pub fn declare_weight_names(&mut self, run: &RunInfo, context: String) -> Result<()> {
         let declared = self.declared(run);
         if self.names_in_force.is_none_or(|n| declared <= n) {
             return Ok(());
         }
         let mut line = Vec::new();
-        names_line(&mut line, self.options, &run.weight_names[..declared])?;
+        names_line(
+            &mut line,
+            self.options,
+            &run.weight_names[..declared],
+            context,
+        )?;
         self.inner.write_all(&line).map_err(out_err(OUTPUT))?;
         self.names_in_force = Some(declared);
         Ok(())
@@ -336,14 +343,20 @@ impl<W: Write> Writer<W> {
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
         self.buf.start_event();
         let declared = self.declared(run);
+        let (index, number) = (self.events + 1, event.number);
+        let context =
+            move || crate::io::output_event_context(crate::io::Format::HepMC3, index, number);
         if !self.header_written {
             self.header(run)?;
         } else if self.names_in_force.is_some_and(|n| declared > n) {
-            names_line(&mut self.buf, self.options, &run.weight_names[..declared])?;
+            names_line(
+                &mut self.buf,
+                self.options,
+                &run.weight_names[..declared],
+                context(),
+            )?;
         }
         self.events += 1;
-        let (index, number) = (self.events, event.number);
-        let context = move || format!("HepMC3 output, event {index} (number {number})");
         self.order.compute(event).map_err(|message| Error::Event {
             context: context(),
             message,
@@ -392,14 +405,17 @@ impl<W: Write> Writer<W> {
     }
 }
 
-/// A `W` line of weight names between events, into `buf`.
-fn names_line(buf: &mut Vec<u8>, options: WriteOptions, names: &[String]) -> Result<()> {
+/// A `W` line of weight names between events, into `buf` (`context`: the
+/// event it comes before).
+fn names_line(
+    buf: &mut Vec<u8>,
+    options: WriteOptions,
+    names: &[String],
+    context: String,
+) -> Result<()> {
     Lines { buf, options }
         .weight_names(names)
-        .map_err(|message| Error::Event {
-            context: "HepMC3 output, weight names".into(),
-            message,
-        })
+        .map_err(|message| Error::Event { context, message })
 }
 
 /// Builds lines into the event buffer, checking Delphes' line limit.
