@@ -497,11 +497,10 @@ fn line_limit_is_enforced_and_can_be_lifted() {
     let run = RunInfo::default();
     let mut w = Writer::new(Vec::new(), WriteOptions::default());
     match w.write_event(&e, &run) {
-        Err(Error::Usage(m)) => {
+        Err(e @ Error::Event { .. }) => {
+            let m = e.to_string();
             assert!(
-                m.contains(
-                    "event 1 (number 42): line 1 of the event (E line, line 3 of the output)"
-                ),
+                m.contains("HepMC2 output, event 1 (number 42): line 1 of the event (E line) is"),
                 "{m}"
             );
             assert!(m.contains("--max-weights"), "{m}");

@@ -1102,6 +1102,8 @@ fn weight_names_that_change_within_an_input_are_named_where() {
 /// number, on every thread count and piece size, in pieces and in the
 /// pipeline that reads on one thread (`-n`): a worker's writer counted only
 /// the events it had formatted itself ("event 22 (number 31)" on two threads).
+/// The same for a HepMC2 line too long (P lines of 3000 flows), whose hint
+/// does not suggest fewer weights for a line without weights.
 #[test]
 fn an_event_the_writer_refuses_is_named_as_on_one_thread() {
     let dir = tempfile::tempdir().unwrap();
@@ -1142,6 +1144,39 @@ fn an_event_the_writer_refuses_is_named_as_on_one_thread() {
         let e = convert_in_pieces(dir.path(), &inputs, "out", &opts).unwrap_err();
         let expected = expected.replace("event 31 ", "event 21 ");
         assert!(e.contains(&expected), "{e}\nexpected {expected}");
+    }
+    // HepMC2 output: the P lines of event 31 with 3000 flows each
+    let many_flows = edited_hepmc2(|e, l| {
+        if e == 31 && l.starts_with("P ") {
+            let t: Vec<&str> = l.split(' ').collect();
+            let flows: Vec<String> = (1..=3000).map(|k| format!("{k} {}", 500 + k)).collect();
+            Some(format!("{} 3000 {}", t[..12].join(" "), flows.join(" ")))
+        } else {
+            Some(l.to_string())
+        }
+    });
+    let input = dir.path().join("many_flows.hepmc2");
+    std::fs::write(&input, &many_flows).unwrap();
+    let inputs = [input.to_str().unwrap().to_string()];
+    let number = many_flows
+        .lines()
+        .filter(|l| l.starts_with("E "))
+        .nth(30)
+        .unwrap();
+    let number: i64 = number.split(' ').nth(1).unwrap().parse().unwrap();
+    let expected = format!("HepMC2 output, event 31 (number {number}): line ");
+    for max_events in [None, Some(1000)] {
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC2),
+            max_events,
+            ..Default::default()
+        };
+        let e = convert_in_pieces(dir.path(), &inputs, "out", &opts).unwrap_err();
+        assert!(
+            e.contains(&expected) && e.contains("(P line) is"),
+            "{e}\nexpected {expected}"
+        );
+        assert!(!e.contains("--max-weights"), "{e}");
     }
 }
 

@@ -375,6 +375,18 @@ pub fn output_event_context(format: Format, index: u64, number: i64) -> String {
     format!("{}{index} (number {number})", output_event_prefix(format))
 }
 
+/// What to do about a line too long for Delphes, by its kind (the line's
+/// first letter): lines that hold the weights or their names (`E` in
+/// HepMC2, `W`, `N`, `C`) get shorter with fewer weights; other lines
+/// (attributes, vertices with many particles) only without the limit.
+pub fn long_line_hint(kind: u8) -> &'static str {
+    if matches!(kind, b'E' | b'W' | b'N' | b'C') {
+        "keep fewer weights (--max-weights N) or allow long lines (--no-line-limit) if the file is not for Delphes"
+    } else {
+        "allow long lines (--no-line-limit) if the file is not for Delphes"
+    }
+}
+
 /// How [`output_event_context`] begins for `format`.
 pub fn output_event_prefix(format: Format) -> String {
     let title = match format {

@@ -64,7 +64,6 @@ pub struct Writer<W: Write> {
     buf: EventBuffer,
     wrote_header: bool,
     events_written: u64,
-    lines_written: u64,
     scratch: Box<Scratch>,
 }
 
@@ -85,7 +84,6 @@ impl<W: Write> Writer<W> {
             buf: EventBuffer::with_capacity(1 << 16),
             wrote_header: false,
             events_written: 0,
-            lines_written: 0,
             scratch: Box::new(Scratch {
                 write_index: Vec::new(),
                 seen_particles: BarcodeMap::new(1),
@@ -109,7 +107,6 @@ impl<W: Write> Writer<W> {
     pub fn write_header(&mut self, _run: &RunInfo) -> Result<()> {
         if !self.wrote_header {
             self.inner.write_all(HEADER).map_err(out_err("output"))?;
-            self.lines_written += 2;
             self.wrote_header = true;
         }
         Ok(())
@@ -329,12 +326,9 @@ impl<W: Write> Writer<W> {
         let style = self.options.float_style;
         self.buf.start_event();
         let out = &mut *self.buf;
-        let header_lines = if self.wrote_header {
-            0
-        } else {
+        if !self.wrote_header {
             out.extend_from_slice(HEADER);
-            2
-        };
+        }
         let text_start = out.len();
 
         let mut lines = LineEnds::new(text_start);
@@ -514,16 +508,17 @@ impl<W: Write> Writer<W> {
                     .nth(k)
                     .and_then(|l| l.first().copied())
                     .unwrap_or(b'?');
-                return Err(Error::Usage(format!(
-                    "HepMC2 output, event {} (number {}): line {} of the event ({} line, line {} of the output) is {len} bytes; \
-                     Delphes reads only lines shorter than {DELPHES_MAX_LINE} bytes. \
-                     Keep fewer weights (--max-weights N) or lift the limit (--no-line-limit)",
-                    self.events_written + 1,
-                    event.number,
-                    k + 1,
-                    kind as char,
-                    self.lines_written + header_lines + k as u64 + 1,
-                )));
+                // (the place in the output is the event's: a worker of the
+                // pipeline formats its events without the lines before them)
+                return Err(self.event_error(
+                    event,
+                    format!(
+                        "line {} of the event ({} line) is {len} bytes; Delphes reads only lines shorter than {DELPHES_MAX_LINE} bytes: {}",
+                        k + 1,
+                        kind as char,
+                        crate::io::long_line_hint(kind),
+                    ),
+                ));
             }
         }
 
@@ -531,7 +526,6 @@ impl<W: Write> Writer<W> {
             .end_event(&mut self.inner)
             .map_err(out_err("output"))?;
         self.wrote_header = true;
-        self.lines_written += header_lines + lines.count;
         self.events_written += 1;
         Ok(())
     }

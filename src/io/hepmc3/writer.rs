@@ -429,9 +429,9 @@ impl Lines<'_> {
         let len = self.buf.len() - start;
         if len >= DELPHES_MAX_LINE && !self.options.no_line_limit {
             let head = show(&self.buf[start..]);
+            let hint = crate::io::long_line_hint(self.buf[start]);
             return Err(format!(
-                "the line '{head}' would be {len} bytes, but Delphes reads lines of fewer than {DELPHES_MAX_LINE}: \
-                 keep fewer weights (--max-weights N) or allow long lines (--no-line-limit) if the file is not for Delphes"
+                "the line '{head}' would be {len} bytes, but Delphes reads lines of fewer than {DELPHES_MAX_LINE}: {hint}"
             ));
         }
         self.buf.push(b'\n');
