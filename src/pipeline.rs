@@ -652,6 +652,18 @@ pub(crate) mod ordered {
             mem.write_event(ev, run)?;
             return Ok(None);
         }
+        if matches!(spec.format, Format::HepMC2 | Format::HepMC3) {
+            // their header is the run's alone: the event is formatted once (a
+            // first event of 1.5 M particles formatted twice cost 130 MB)
+            let mut fresh = AnyWriter::new(Output::memory(), spec.format, spec.write)?;
+            fresh.write_header(run)?;
+            let header = fresh
+                .output_mut()
+                .map(|o| o.take_memory())
+                .unwrap_or_default();
+            mem.write_event(ev, run)?;
+            return Ok(Some(header));
+        }
         let mut fresh = AnyWriter::new(Output::memory(), spec.format, spec.write)?;
         fresh.write_event(ev, run)?;
         let with_header = fresh
