@@ -68,9 +68,9 @@ pub fn install_signal_cleanup() {
 }
 
 /// The signals ignored now, as a mask (bit `s - 1` for signal `s`), from `SigIgn` of
-/// `/proc/self/status`; none where that cannot be read (not Linux).
+/// `/proc/self/status`; none where that cannot be read (not Linux). A child inherits them.
 #[cfg(unix)]
-fn ignored_signals() -> u64 {
+pub fn ignored_signals() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|status| {

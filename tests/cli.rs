@@ -787,6 +787,31 @@ fn wait_for(what: &str, mut cond: impl FnMut() -> bool) {
     }
 }
 
+/// Start `program` with `args` reading standard input, feed it `first`, and wait until its
+/// temporary output for `name` in `dir` exists: the child, its standard input (still open)
+/// and the temporary file's path. (Standard error is piped: read it after the end.)
+fn start_on_part(
+    program: &str,
+    args: &[&str],
+    first: &[u8],
+    dir: &Path,
+    name: &str,
+) -> (Child, std::process::ChildStdin, PathBuf) {
+    let mut child = Command::new(program)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all(first).unwrap();
+    stdin.flush().unwrap();
+    let part = dir.join(format!(".{name}.part-{}", child.id()));
+    wait_for("the temporary output", || part.exists());
+    (child, stdin, part)
+}
+
 /// Feed a production file through standard input in two parts: after the
 /// first, the output exists only under its temporary name beside the final
 /// one; after the end, only under its final name.
@@ -803,19 +828,8 @@ fn outputs_are_written_beside_their_name_and_renamed_when_complete() {
         } else {
             vec!["-", "--efrac", "0.3", "-q", "-o", o]
         };
-        let mut child = Command::new(program)
-            .args(&args)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("spawn");
-        let mut stdin = child.stdin.take().unwrap();
-        stdin.write_all(&text.as_bytes()[..half]).unwrap();
-        stdin.flush().unwrap();
-        let pid = child.id();
-        let part = dir.path().join(format!(".{name}.part-{pid}"));
-        wait_for("the temporary output", || part.exists());
+        let (mut child, mut stdin, part) =
+            start_on_part(program, &args, &text.as_bytes()[..half], dir.path(), name);
         assert!(!out.exists(), "{name} exists before the input ended");
         stdin.write_all(&text.as_bytes()[half..]).unwrap();
         drop(stdin);
@@ -834,18 +848,6 @@ fn outputs_are_written_beside_their_name_and_renamed_when_complete() {
     assert!(part_files(dir.path()).is_empty());
 }
 
-/// The signals set to be ignored in this process (bit `s - 1` for signal `s`): a child
-/// inherits them, and the binaries leave an ignored signal ignored.
-fn ignored_signals() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|status| {
-            let line = status.lines().find_map(|l| l.strip_prefix("SigIgn:"))?;
-            u64::from_str_radix(line.trim(), 16).ok()
-        })
-        .unwrap_or(0)
-}
-
 /// A run ended by SIGTERM, SIGINT or SIGHUP while its output is half written removes the
 /// temporary file and exits with the shell's status 128 + signal (143, 130, 129): exit codes,
 /// not a death by the signal, so `ExitStatus::code()` tells them. Standard input stays open, so
@@ -855,7 +857,7 @@ fn a_signal_removes_the_temporary_output_and_exits_128_plus_its_number() {
     const OBSERVE: &str = env!("CARGO_BIN_EXE_quirk-observe");
     let text = production_lhe(8, &[]);
     let half = text.match_indices("</event>\n").nth(3).unwrap().0 + 9;
-    let ignored = ignored_signals();
+    let ignored = quirk_merge::cli::ignored_signals();
     let cases = [
         (CONVERT, "TERM", 15, "conv.hepmc3"),
         (CONVERT, "INT", 2, "conv.hepmc2.gz"),
@@ -876,19 +878,9 @@ fn a_signal_removes_the_temporary_output_and_exits_128_plus_its_number() {
             "quirk-merge" => vec!["-", "--efrac", "0.3", "-q", "-o", o],
             _ => vec!["observe", "-", "-o", o],
         };
-        let mut child = Command::new(program)
-            .args(&args)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn");
-        let mut stdin = child.stdin.take().unwrap();
-        stdin.write_all(&text.as_bytes()[..half]).unwrap();
-        stdin.flush().unwrap();
+        let (mut child, stdin, _) =
+            start_on_part(program, &args, &text.as_bytes()[..half], dir.path(), name);
         let pid = child.id();
-        let part = dir.path().join(format!(".{name}.part-{pid}"));
-        wait_for("the temporary output", || part.exists());
         let kill = Command::new("kill")
             .args(["-s", signal, &pid.to_string()])
             .status()
