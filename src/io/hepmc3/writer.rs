@@ -329,9 +329,7 @@ impl<W: Write> Writer<W> {
 
     /// The weight names of `run` the output declares.
     fn declared(&self, run: &RunInfo) -> usize {
-        self.options
-            .max_weights
-            .map_or(run.weight_names.len(), |m| m.min(run.weight_names.len()))
+        kept_weights(self.options, run.weight_names.len())
     }
 
     /// Write one event; the header and the run information of `run` come
@@ -405,6 +403,11 @@ impl<W: Write> Writer<W> {
     }
 }
 
+/// How many of `n` weights (or names, or cross sections) `--max-weights` keeps.
+fn kept_weights(options: WriteOptions, n: usize) -> usize {
+    options.max_weights.map_or(n, |m| m.min(n))
+}
+
 /// A `W` line of weight names between events, into `buf` (`context`: the
 /// event it comes before).
 fn names_line(
@@ -464,7 +467,7 @@ impl Lines<'_> {
     }
 
     fn max_weights(&self, n: usize) -> usize {
-        self.options.max_weights.map_or(n, |m| m.min(n))
+        kept_weights(self.options, n)
     }
 
     fn run(&mut self, run: &RunInfo) -> Result<(), String> {
