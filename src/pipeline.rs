@@ -473,8 +473,19 @@ pub(crate) mod ordered {
     /// With it, 162 MB (the big piece's own output is kept whole until it is
     /// written), and what waits besides is at most this many batches (each
     /// about 1 MiB of input, or 4 merged events).
-    fn window(threads: usize) -> u64 {
+    pub(crate) fn window(threads: usize) -> u64 {
         2 * threads as u64 + 4
+    }
+
+    /// Events per batch where batches close by count (`batch_particles` 0,
+    /// the merge) with `threads` threads: [`BATCH`], or fewer once the window
+    /// holds more than 16 batches, so that the merged events held at once
+    /// (about 64, each a few hundred kB of output and its particles) do not
+    /// grow with the threads. It changes no output byte: each event's random
+    /// stream comes from its position, not its batch.
+    fn batch_events(threads: usize) -> usize {
+        let window = usize::try_from(window(threads)).unwrap_or(usize::MAX);
+        (16 * BATCH / window).clamp(1, BATCH)
     }
 
     /// Where and how the pipeline writes.
@@ -1189,6 +1200,7 @@ pub(crate) mod ordered {
                 }));
             }
             let mut local = Local::new(0, make_state()?, chunks.local(), spec)?;
+            let batch_events = batch_events(threads);
             let read_result = (|| -> Result<u64> {
                 let mut seq = 0u64;
                 let mut items = Vec::with_capacity(BATCH);
@@ -1252,7 +1264,7 @@ pub(crate) mod ordered {
                     particles += item.event.particles.len();
                     items.push(item);
                     let full = if spec.batch_particles == 0 {
-                        items.len() == BATCH
+                        items.len() == batch_events
                     } else {
                         particles >= spec.batch_particles || items.len() == BATCH_MAX
                     };
@@ -1319,6 +1331,24 @@ pub(crate) mod ordered {
         use super::*;
         use std::sync::atomic::AtomicU64;
 
+        /// Batches of merged events are `BATCH` events up to 6 threads, then
+        /// smaller, so that the window holds about as many events.
+        #[test]
+        fn batches_shrink_with_many_threads_to_bound_what_is_held() {
+            for threads in 1..=6 {
+                assert_eq!(batch_events(threads), BATCH, "{threads} threads");
+            }
+            for threads in 7..=64 {
+                let b = batch_events(threads);
+                let held = b as u64 * window(threads);
+                assert!((1..BATCH).contains(&b), "{threads} threads: {b}");
+                assert!(
+                    held <= 16 * BATCH as u64 || b == 1,
+                    "{threads} threads: {held} events held"
+                );
+            }
+        }
+
         /// One slow batch (the first: a huge event, say) must not let the
         /// reading thread run ahead without bound while the batches it
         /// finishes wait in memory: every item is processed at most
@@ -1330,7 +1360,7 @@ pub(crate) mod ordered {
             std::fs::create_dir_all(&dir).unwrap();
             let path = dir.join("out.hepmc3");
             let path_s = path.to_str().unwrap().to_string();
-            for threads in [2usize, 3] {
+            for threads in [2usize, 3, 8] {
                 let spec = OutputSpec {
                     path: &path_s,
                     format: Format::HepMC3,
@@ -1381,7 +1411,7 @@ pub(crate) mod ordered {
                 )
                 .unwrap();
                 assert_eq!(written.load(Ordering::SeqCst), ITEMS, "threads {threads}");
-                let bound = (window(threads) + 1) * BATCH as u64;
+                let bound = (window(threads) + 1) * batch_events(threads) as u64;
                 let lead = ahead.load(Ordering::SeqCst);
                 assert!(
                     lead <= bound,

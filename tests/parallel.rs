@@ -77,7 +77,7 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
         let stats = run_merge(&job(&prod, single.to_str().unwrap(), format, 1, None)).unwrap();
         assert_eq!(stats.events_out, 37);
         let reference = read(&single);
-        for threads in [2, 3, 5] {
+        for threads in [2, 3, 5, 8] {
             let p = dir.path().join(format!("t{threads}.{}", format.name()));
             let s = run_merge(&job(&prod, p.to_str().unwrap(), format, threads, None)).unwrap();
             assert_eq!(s.events_out, 37);

@@ -35,6 +35,22 @@ use std::sync::{Arc, Mutex};
 /// Bytes per piece: about 1 MB of output, a millisecond or two of parsing.
 const PIECE_BYTES: usize = 1 << 20;
 
+/// The input bytes of the pieces the pipeline may hold at once (its window):
+/// with more than 6 threads, pieces are made smaller than [`PIECE_BYTES`] to
+/// stay within it (each piece held also has its output, about as large), so
+/// that memory grows by little more than each thread's own buffers.
+const IN_FLIGHT_BYTES: usize = 16 << 20;
+
+/// Pieces are never made smaller than this: below it the commit and the
+/// hand-over per piece begin to cost more than the parsing they divide.
+const MIN_PIECE_BYTES: usize = 256 << 10;
+
+/// The size pieces are cut to with `threads` threads.
+fn piece_bytes(threads: usize) -> usize {
+    let window = usize::try_from(ordered::window(threads.max(1))).unwrap_or(usize::MAX);
+    (IN_FLIGHT_BYTES / window).clamp(MIN_PIECE_BYTES, PIECE_BYTES)
+}
+
 /// The input formats when every input can be read in pieces: regular files
 /// of HepMC2, HepMC3 or LHE (not standard input or a pipe such as
 /// `<(zcat ..)`, which the format check would consume).
@@ -557,7 +573,7 @@ pub(super) fn convert(
             // barrier, before the other pieces are handed out.
             let target = match (first_piece, opts.piece_bytes) {
                 (true, _) => 1,
-                (false, 0) => PIECE_BYTES,
+                (false, 0) => piece_bytes(opts.threads),
                 (false, n) => n,
             };
             let piece = match split.next_piece(target, spare) {
@@ -630,6 +646,28 @@ pub(super) fn convert(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Up to 6 threads pieces are 1 MiB; beyond, the window's pieces hold at
+    /// most `IN_FLIGHT_BYTES` of input, until pieces reach their minimum.
+    #[test]
+    fn pieces_shrink_with_many_threads_to_bound_what_is_held() {
+        for threads in 1..=6 {
+            assert_eq!(piece_bytes(threads), PIECE_BYTES, "{threads} threads");
+        }
+        let mut last = PIECE_BYTES;
+        for threads in 7..=200 {
+            let p = piece_bytes(threads);
+            let held = p * ordered::window(threads) as usize;
+            assert!(p <= last, "{threads} threads: pieces grew");
+            assert!(
+                held <= IN_FLIGHT_BYTES || p == MIN_PIECE_BYTES,
+                "{threads} threads: {held} bytes held in pieces of {p}"
+            );
+            last = p;
+        }
+        assert!(piece_bytes(8) < PIECE_BYTES);
+        assert_eq!(piece_bytes(200), MIN_PIECE_BYTES);
+    }
 
     fn run(input: &str, opts: ConvertOptions) -> (ConvertSummary, u64) {
         let (s, work) = run_work(input, opts);

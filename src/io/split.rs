@@ -42,6 +42,15 @@ pub const MAX_PIECE: usize = 64 << 20;
 
 const READ_STEP: usize = 256 << 10;
 
+/// Reads past the target while no split point is found: small, so that a
+/// piece's buffer ends a little after its last event rather than up to a
+/// whole [`READ_STEP`] beyond it (pieces in flight are most of the memory
+/// with `--threads`), growing with what was read so that a large event is
+/// still read in [`READ_STEP`]s.
+fn step_past(filled: usize) -> usize {
+    (filled / 16).clamp(16 << 10, READ_STEP)
+}
+
 /// A piece of an input: whole events, then the next piece's first line.
 pub struct Piece {
     /// The piece's bytes `bytes[..len]`, the next piece's first line
@@ -407,7 +416,7 @@ impl Splitter {
                 // (never at the end of input: that is the last piece, above)
                 return Err(NoBoundary);
             }
-            self.read_more(step);
+            self.read_more(step_past(self.filled).min(step));
         }
     }
 }
@@ -593,6 +602,35 @@ mod tests {
         // the tag inside the comment is counted (a prediction the reader corrects)
         assert_eq!(ps[0].events, 3);
         assert_eq!(ps[1].events, 1);
+    }
+
+    /// A piece's buffer ends a little after its last event, not a whole
+    /// read step beyond it: the pieces in flight are most of the memory that
+    /// `--threads` uses.
+    #[test]
+    fn pieces_are_read_little_beyond_their_target() {
+        let mut text = Vec::new();
+        for i in 0..100_000 {
+            text.extend_from_slice(
+                format!("E {i}\nP 1 2 3 4 5 6 7 8 9 10 11 12 13 14\n").as_bytes(),
+            );
+        }
+        let target = 1 << 20;
+        let mut s = Splitter::new(Box::new(std::io::Cursor::new(text)), Boundary::ELine, false);
+        for _ in 0..3 {
+            let p = s.next_piece(target, Vec::new()).unwrap().unwrap();
+            assert!(
+                !p.last && p.len >= target && p.len < target + 100,
+                "{}",
+                p.len
+            );
+            assert!(
+                p.bytes.len() <= target + (80 << 10),
+                "a piece of {} read {} bytes",
+                p.len,
+                p.bytes.len()
+            );
+        }
     }
 
     #[test]
