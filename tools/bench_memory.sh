@@ -172,8 +172,10 @@ else
 fi
 measure "quirk-merge PROD.lhe --jets JETS --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 1" "$prod" "$(grep -c '<event' "$prod")" \
   "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 1 --quiet
-measure "quirk-merge PROD.lhe ... --threads 2" "$prod" "$(grep -c '<event' "$prod")" \
-  "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 2 --quiet
+for t in 2 4 8; do
+  measure "quirk-merge PROD.lhe ... --threads $t" "$prod" "$(grep -c '<event' "$prod")" \
+    "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads "$t" --quiet
+done
 
 # ---- 3. one huge event among ordinary ones
 python3 - "$small" "$huge" <<'EOF'
