@@ -21,7 +21,8 @@
 //!    (the dark radiation, (1 - efrac) E_kin in the rest frame), so that the
 //!    vertex conserves four-momentum exactly.
 //!
-//! pi0s decay to two photons (status 2 pi0 with a decay vertex) unless
+//! pi0s decay (status 2 pi0 with a decay vertex) to two photons or, in 1.18%
+//! of decays, to gamma e- e+ ([`radiation::decay_pi0_any`]) unless
 //! [`Pi0Mode::Stable`] keeps them as status 1. Copied particles lose their
 //! HepMC2 barcodes (writers renumber) and copied colour-flow values are
 //! shifted above the production event's largest tag so that they never clash.
@@ -32,7 +33,7 @@ use crate::event::{Event, Particle, ParticleId, Vertex, VertexId};
 use crate::kinematics::{FourVector, Reframe};
 use crate::pdg;
 use crate::radiation::{
-    self, Pi0Mode, Pion, RadiationConfig, Radiator, MAX_TEMPERATURE, MIN_TEMPERATURE,
+    self, Pi0Decay, Pi0Mode, Pion, RadiationConfig, Radiator, MAX_TEMPERATURE, MIN_TEMPERATURE,
 };
 use rand::Rng;
 use std::collections::HashMap;
@@ -172,6 +173,8 @@ pub struct EventReport {
     pub max_violation: f64,
     /// The scalar mass differed from 2m beyond the tolerance.
     pub mass_warning: bool,
+    /// Radiated pi0s that decayed to gamma e+ e- (with `--pi0 decay`).
+    pub n_dalitz: usize,
 }
 
 /// Totals over a run, printed as the summary.
@@ -193,6 +196,8 @@ pub struct MergeStats {
     pub max_violation: f64,
     /// Events whose jets scalar mass differed from 2m beyond the tolerance.
     pub mass_warnings: u64,
+    /// Radiated pi0s decayed to gamma e+ e-.
+    pub dalitz: u64,
     /// Quirk ids found, with counts.
     pub quirk_ids: Vec<(i32, u64)>,
 }
@@ -203,6 +208,7 @@ impl MergeStats {
         self.events_out += 1;
         self.pions.push(r.n_pions as f64);
         self.charged.push(r.n_charged as f64);
+        self.dalitz += r.n_dalitz as u64;
         self.max_violation = self.max_violation.max(r.max_violation);
         if r.mass_warning {
             self.mass_warnings += 1;
@@ -235,6 +241,7 @@ impl MergeStats {
         self.charged.merge(&o.charged);
         self.max_violation = self.max_violation.max(o.max_violation);
         self.mass_warnings += o.mass_warnings;
+        self.dalitz += o.dalitz;
         for &(id, n) in &o.quirk_ids {
             match self.quirk_ids.iter_mut().find(|(i, _)| *i == id) {
                 Some((_, m)) => *m += n,
@@ -283,6 +290,9 @@ impl std::fmt::Display for MergeStats {
             self.charged.mean(),
             self.charged.std()
         )?;
+        if self.dalitz > 0 {
+            writeln!(f, "pi0 Dalitz decays (gamma e+ e-): {}", self.dalitz)?;
+        }
         if self.mass_warnings > 0 {
             writeln!(
                 f,
@@ -577,15 +587,27 @@ impl Merger {
             ));
             out.add_outgoing(v_ann, id);
             if decay {
-                let [g1, g2] = radiation::decay_pi0(&mut rng, &p);
                 let vd = out.add_vertex(Vertex {
                     position,
                     ..Default::default()
                 });
                 out.add_incoming(vd, id);
-                for g in [g1, g2] {
-                    let gid = out.add_particle(Particle::new(pdg::PHOTON, 1, g, 0.0));
-                    out.add_outgoing(vd, gid);
+                let mut add = |pid: i32, p: FourVector, mass: f64| {
+                    let pid = out.add_particle(Particle::new(pid, 1, p, mass));
+                    out.add_outgoing(vd, pid);
+                };
+                match radiation::decay_pi0_any(&mut rng, &p) {
+                    Pi0Decay::TwoPhotons(photons) => {
+                        for g in photons {
+                            add(pdg::PHOTON, g, 0.0);
+                        }
+                    }
+                    Pi0Decay::Dalitz([g, em, ep]) => {
+                        report.n_dalitz += 1;
+                        add(pdg::PHOTON, g, 0.0);
+                        add(pdg::ELECTRON, em, pdg::ELECTRON_MASS);
+                        add(-pdg::ELECTRON, ep, pdg::ELECTRON_MASS);
+                    }
                 }
                 written_vertices.push(vd);
             }

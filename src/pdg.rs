@@ -17,6 +17,15 @@ pub const PHOTON: i32 = 22;
 pub const GLUON: i32 = 21;
 /// Branching ratio pi0 -> gamma gamma (PDG).
 pub const PI0_TO_GAMMA_GAMMA: f64 = 0.98823;
+/// Electron id (the positron is -11).
+pub const ELECTRON: i32 = 11;
+/// Electron mass in GeV (PDG).
+pub const ELECTRON_MASS: f64 = 0.51099895e-3;
+/// Fine-structure constant at zero momentum transfer (PDG).
+pub const ALPHA_EM: f64 = 1.0 / 137.035999084;
+/// Slope `a` of the pi0 transition form factor, `F(x) = 1 + a x` with `x = m(e+e-)^2 / m(pi0)^2`
+/// (PDG average).
+pub const PI0_FORM_FACTOR_SLOPE: f64 = 0.0332;
 
 /// Charge of a quark flavour 1..8 in units of e/3.
 fn quark_charge3(q: i32) -> Option<i32> {

@@ -5,7 +5,8 @@
 //! leaves invisibly. In the diquirk rest frame [`Radiator::radiate_rest_frame`] emits pions
 //! until `E_pi` is spent, with net charge zero and momentum balanced exactly; the merge then
 //! boosts them with the diquirk velocity ([`Diquirk::boost`]) and carries the annihilation jets
-//! along with [`annihilation_frame`]. Neutral pions can be decayed with [`decay_pi0`].
+//! along with [`annihilation_frame`]. Neutral pions can be decayed with [`decay_pi0_any`]
+//! (gamma gamma, [`decay_pi0`], or the Dalitz decay gamma e+ e-, [`decay_pi0_dalitz`]).
 //!
 //! # The event recipe (in this order)
 //! 1. **Draw.** Each pion is neutral with probability 1/3 and charged with probability 2/3;
@@ -92,7 +93,7 @@ pub fn event_rng(seed: u64, index: u64) -> EventRng {
 /// What becomes of the neutral pions in the output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pi0Mode {
-    /// Each pi0 is written as decayed (status 2) with its two photons ([`decay_pi0`]).
+    /// Each pi0 is written as decayed (status 2) with its products ([`decay_pi0_any`]).
     Decay,
     /// Each pi0 is written as a final-state particle (status 1), left to the detector
     /// simulation.
@@ -871,6 +872,118 @@ pub fn decay_pi0<R: Rng + ?Sized>(rng: &mut R, pi0: &FourVector) -> [FourVector;
         )
     };
     [photon(1.0, long1, e1), photon(-1.0, long2, e2)]
+}
+
+/// How a decayed pi0 ends: two photons, or a photon and an e+e- pair (the Dalitz decay).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pi0Decay {
+    /// pi0 -> gamma gamma ([`decay_pi0`]).
+    TwoPhotons([FourVector; 2]),
+    /// pi0 -> gamma e- e+ ([`decay_pi0_dalitz`]): the photon, the electron, the positron.
+    Dalitz([FourVector; 3]),
+}
+
+/// A pi0 decayed in one of its two channels: gamma gamma with the PDG branching ratio
+/// [`crate::pdg::PI0_TO_GAMMA_GAMMA`] (98.823%), otherwise gamma e+ e- (1.177%: the Dalitz
+/// decay, 1.174%, with the 3e-5 of the rarer channels, which leave the same tracks or none).
+/// The first random number chooses the channel, the rest are the decay's.
+///
+/// ```
+/// use quirk_merge::radiation::{decay_pi0_any, event_rng, Pi0Decay};
+/// use quirk_merge::FourVector;
+/// let pi0 = FourVector::from_p3_mass(0.3, -0.2, 1.0, 0.1349768);
+/// let mut dalitz = 0;
+/// let mut rng = event_rng(3, 0);
+/// for _ in 0..10_000 {
+///     match decay_pi0_any(&mut rng, &pi0) {
+///         Pi0Decay::TwoPhotons([a, b]) => assert!(((a + b) - pi0).max_abs() < 1e-12),
+///         Pi0Decay::Dalitz([g, em, ep]) => {
+///             dalitz += 1;
+///             assert!(((g + em + ep) - pi0).max_abs() < 1e-12);
+///         }
+///     }
+/// }
+/// assert!((70..170).contains(&dalitz)); // 117.7 expected
+/// ```
+pub fn decay_pi0_any<R: Rng + ?Sized>(rng: &mut R, pi0: &FourVector) -> Pi0Decay {
+    let u: f64 = rng.random();
+    if u < crate::pdg::PI0_TO_GAMMA_GAMMA {
+        Pi0Decay::TwoPhotons(decay_pi0(rng, pi0))
+    } else {
+        Pi0Decay::Dalitz(decay_pi0_dalitz(rng, pi0))
+    }
+}
+
+/// pi0 -> gamma e- e+ (returned in that order), carried to the pi0 momentum.
+///
+/// The pair mass follows the Kroll-Wada spectrum (N. M. Kroll and W. Wada, Phys. Rev. 98 (1955)
+/// 1355) with the transition form factor `F(x) = 1 + a x`: in `x = m_ee^2 / m^2` (`m` the pi0's
+/// invariant mass as given),
+/// `dG/dx ~ (1 - x)^3 / x * (1 + 2 eps / x) * sqrt(1 - 4 eps / x) * F(x)^2`, `eps = m_e^2 / m^2`,
+/// for `4 eps <= x <= 1`; drawn as `1/x` (log-uniform) and accepted with the rest, which is at
+/// most 1.5 F(1)^2. In the pi0 frame the virtual photon and the photon are back to back in an
+/// isotropic direction; in the pair's frame the electron's angle `theta` to the pair's direction
+/// of flight follows `1 + cos^2 theta + (1 - beta^2) sin^2 theta` (the one-photon exchange form,
+/// `beta` the electron velocity there), with `phi` uniform. `pi0` must be time-like; a pi0
+/// lighter than an e+e- pair (not a pi0) decays to two photons instead, with the third vector
+/// zero.
+pub fn decay_pi0_dalitz<R: Rng + ?Sized>(rng: &mut R, pi0: &FourVector) -> [FourVector; 3] {
+    use crate::pdg::{ELECTRON_MASS, PI0_FORM_FACTOR_SLOPE};
+    let m = pi0.m2().max(0.0).sqrt();
+    let me = ELECTRON_MASS;
+    if m.is_nan() || m <= 2.0 * me {
+        let [a, b] = decay_pi0(rng, pi0);
+        return [a, b, FourVector::ZERO];
+    }
+    let eps = (me / m) * (me / m);
+    let x_min = 4.0 * eps;
+    let f1 = 1.0 + PI0_FORM_FACTOR_SLOPE;
+    let w_max = 1.5 * f1 * f1;
+    let x = loop {
+        let u: f64 = rng.random();
+        let x = x_min * (1.0 / x_min).powf(u);
+        let w = (1.0 - x).powi(3)
+            * (1.0 + 2.0 * eps / x)
+            * (1.0 - x_min / x).max(0.0).sqrt()
+            * (1.0 + PI0_FORM_FACTOR_SLOPE * x).powi(2);
+        if rng.random::<f64>() * w_max < w {
+            break x;
+        }
+    };
+    let m_ee = m * x.sqrt();
+    // pi0 frame: photon and pair back to back
+    let q = 0.5 * (m * m - m_ee * m_ee) / m;
+    let photon = isotropic(rng, q, 0.0);
+    let pair = FourVector::from_p3_mass(-photon.px, -photon.py, -photon.pz, m_ee);
+    // pair frame: the electron at theta to the pair's flight direction
+    let beta2 = (1.0 - 4.0 * me * me / (m_ee * m_ee)).max(0.0);
+    let cos_t = loop {
+        let c: f64 = 2.0 * rng.random::<f64>() - 1.0;
+        // 1 + c^2 + (1 - beta^2)(1 - c^2) = 2 - beta^2 + beta^2 c^2, at most 2
+        if 2.0 * rng.random::<f64>() < 2.0 - beta2 + beta2 * c * c {
+            break c;
+        }
+    };
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    let phi = 2.0 * PI * rng.random::<f64>();
+    let axis = [-photon.px / q, -photon.py / q, -photon.pz / q];
+    let (b1, b2) = perpendicular_basis(axis);
+    let k = 0.5 * m_ee * beta2.sqrt();
+    let (sp, cp) = phi.sin_cos();
+    let n: [f64; 3] = std::array::from_fn(|i| cos_t * axis[i] + sin_t * (cp * b1[i] + sp * b2[i]));
+    let e_e = 0.5 * m_ee;
+    let to_pi0 = pair.boost_to_lab();
+    let electron = FourVector::new(k * n[0], k * n[1], k * n[2], e_e).boost(to_pi0);
+    // the pi0 frame to the lab; the positron is what the pi0 leaves, so that the three sum to
+    // it to rounding (two boosts of a fast pi0 lose about 1e-12 of it), and is on shell to
+    // far better than its mass (tests: `dalitz_decay_kinematics`)
+    let to_lab = pi0.boost_to_lab();
+    let (mut photon, mut electron) = (photon.boost(to_lab), electron.boost(to_lab));
+    // energies from the momenta: a soft photon or electron thrown backwards by a fast pi0 is a
+    // difference of large terms, and its boosted energy alone is off shell by gamma^2 x 1e-16
+    photon.e = photon.p();
+    electron.e = (electron.p() * electron.p() + me * me).sqrt();
+    [photon, electron, *pi0 - photon - electron]
 }
 
 /// Two unit vectors completing `axis` (a unit vector) to an orthonormal basis.

@@ -317,3 +317,47 @@ fn merged_output_obeys_the_delphes_rules() {
     assert_eq!(back.particles.len(), out.particles.len());
     assert_eq!(back.vertices.len(), out.vertices.len());
 }
+
+/// With `--pi0 decay` about 1.18% of the radiated pi0s decay to gamma e- e+ at a vertex of
+/// their own (status 2 pi0, three status-1 products conserving its four-momentum); the rest to
+/// two photons. The charge of the event stays zero.
+#[test]
+fn radiated_pi0s_decay_in_both_channels() {
+    let prod = production(1000.0, [120.0, -40.0, 800.0]);
+    let jets = jets_event(2000.0);
+    let mut m = Merger::new(config(1.0)).unwrap();
+    let mut out = Event::new();
+    let (mut pi0s, mut dalitz, mut reported) = (0usize, 0usize, 0usize);
+    for i in 0..40 {
+        let r = m.merge_event(i, &prod, Some(&jets), &mut out, "t").unwrap();
+        reported += r.n_dalitz;
+        assert!(r.max_violation < 1e-12, "violation {}", r.max_violation);
+        let mut charge3 = 0;
+        for p in out.particles.iter().filter(|p| p.status == 1) {
+            charge3 += quirk_merge::pdg::charge3(p.pdg_id).unwrap_or(0);
+        }
+        assert_eq!(charge3, 0, "event {i}: net charge");
+        for p in out.particles.iter().filter(|p| p.pdg_id == 111) {
+            pi0s += 1;
+            assert_eq!(p.status, 2);
+            let v = &out.vertices[p.end_vertex.expect("decayed").index()];
+            let ids: Vec<i32> = v.outgoing.iter().map(|&k| out.particle(k).pdg_id).collect();
+            let sum = v
+                .outgoing
+                .iter()
+                .fold(FourVector::ZERO, |a, &k| a + out.particle(k).momentum);
+            assert!((sum - p.momentum).max_abs() < 1e-12 * p.momentum.e);
+            match ids.as_slice() {
+                [22, 22] => {}
+                [22, 11, -11] => dalitz += 1,
+                other => panic!("pi0 decay products {other:?}"),
+            }
+        }
+    }
+    assert_eq!(dalitz, reported);
+    let expected = pi0s as f64 * (1.0 - quirk_merge::pdg::PI0_TO_GAMMA_GAMMA);
+    assert!(
+        (dalitz as f64 - expected).abs() < 5.0 * expected.sqrt(),
+        "{dalitz} Dalitz decays of {pi0s} pi0s"
+    );
+}

@@ -1,10 +1,12 @@
 //! Physics checks of the pion radiation against `docs/physics.md`.
 
 use quirk_merge::observe::model::pion_multiplicity;
-use quirk_merge::pdg::{PI0_MASS, PI_PLUS_MASS};
+use quirk_merge::pdg::{
+    ELECTRON_MASS, PI0_FORM_FACTOR_SLOPE, PI0_MASS, PI0_TO_GAMMA_GAMMA, PI_PLUS_MASS,
+};
 use quirk_merge::radiation::{
-    decay_pi0, event_rng, Diquirk, Pi0Mode, Pion, RadiationConfig, RadiationError, Radiator,
-    ThermalSampler,
+    decay_pi0, decay_pi0_any, decay_pi0_dalitz, event_rng, Diquirk, Pi0Decay, Pi0Mode, Pion,
+    RadiationConfig, RadiationError, Radiator, ThermalSampler,
 };
 use quirk_merge::FourVector;
 use rand::Rng;
@@ -400,6 +402,110 @@ fn pi0_decay_kinematics() {
         let d = ks_distance(&mut energies, |e| ((e - lo) / (hi - lo)).clamp(0.0, 1.0));
         assert!(d < KS_CRITICAL / n.sqrt(), "p {p}: KS {d}");
     }
+}
+
+/// gamma e- e+: four-momentum conserved, the photon massless and the leptons on shell, for slow
+/// to fast pi0s.
+#[test]
+fn dalitz_decay_kinematics() {
+    for (k, p) in [0.0, 0.01, 0.5, 20.0, 500.0].into_iter().enumerate() {
+        let dir = [0.36, -0.48, 0.8];
+        let pi0 = FourVector::from_p3_mass(p * dir[0], p * dir[1], p * dir[2], PI0_MASS);
+        let mut rng = event_rng(44, k as u64);
+        for _ in 0..20_000 {
+            let [g, em, ep] = decay_pi0_dalitz(&mut rng, &pi0);
+            assert!(
+                ((g + em + ep) - pi0).max_abs() < 1e-12 * pi0.e.max(1.0),
+                "p {p}: {:e}",
+                ((g + em + ep) - pi0).max_abs()
+            );
+            assert!(g.m2().abs() < 1e-12 * g.e * g.e, "p {p}: photon {g:?}");
+            for l in [em, ep] {
+                assert!(l.e > 0.0);
+                let m = l.m2().max(0.0).sqrt();
+                assert!(
+                    (m - ELECTRON_MASS).abs() < 1e-3 * ELECTRON_MASS,
+                    "p {p}: lepton mass {m}"
+                );
+            }
+            let pair = em + ep;
+            assert!(pair.mass() >= 2.0 * ELECTRON_MASS * (1.0 - 1e-9) && pair.mass() < PI0_MASS);
+        }
+    }
+}
+
+/// The pair mass follows the Kroll-Wada spectrum with the form factor (Kolmogorov-Smirnov
+/// against the spectrum integrated numerically), and in the pair's frame the electron's angle to
+/// the pair's direction follows 1 + cos^2 + (1 - beta^2) sin^2: <cos^2> = 0.4 for beta -> 1.
+#[test]
+fn dalitz_pair_mass_and_angle() {
+    let eps = (ELECTRON_MASS / PI0_MASS).powi(2);
+    let a = PI0_FORM_FACTOR_SLOPE;
+    // density in t = ln x: x dG/dx
+    let f = |t: f64| {
+        let x = t.exp();
+        (1.0 - x).powi(3)
+            * (1.0 + 2.0 * eps / x)
+            * (1.0 - 4.0 * eps / x).max(0.0).sqrt()
+            * (1.0 + a * x).powi(2)
+    };
+    let (t0, t1) = ((4.0 * eps).ln(), 0.0);
+    let n_grid = 200_000;
+    let h = (t1 - t0) / n_grid as f64;
+    let mut cdf = vec![0.0; n_grid + 1];
+    for i in 0..n_grid {
+        let (ta, tb) = (t0 + i as f64 * h, t0 + (i + 1) as f64 * h);
+        cdf[i + 1] = cdf[i] + 0.5 * h * (f(ta) + f(tb));
+    }
+    let total = cdf[n_grid];
+    let cdf_of = |x: f64| {
+        let u = ((x.ln() - t0) / h).clamp(0.0, n_grid as f64);
+        let i = (u as usize).min(n_grid - 1);
+        (cdf[i] + (u - i as f64) * (cdf[i + 1] - cdf[i])) / total
+    };
+    let rest = FourVector::new(0.0, 0.0, 0.0, PI0_MASS);
+    let mut rng = event_rng(45, 0);
+    let mut xs = Vec::new();
+    let (mut cos2, mut n_fast) = (0.0, 0.0);
+    for _ in 0..40_000 {
+        let [g, em, ep] = decay_pi0_dalitz(&mut rng, &rest);
+        let pair = em + ep;
+        let x = pair.m2() / (PI0_MASS * PI0_MASS);
+        xs.push(x);
+        if x > 0.05 {
+            // the pair's direction in the pi0 frame is opposite the photon's
+            let e = em.boost(pair.boost_to_rest());
+            let c = -(e.px * g.px + e.py * g.py + e.pz * g.pz) / (e.p() * g.p());
+            cos2 += c * c;
+            n_fast += 1.0;
+        }
+    }
+    let n = xs.len() as f64;
+    let d = ks_distance(&mut xs, cdf_of);
+    assert!(d < KS_CRITICAL / n.sqrt(), "KS {d}");
+    // <cos^2> = 0.4, variance of cos^2 under 1 + c^2: 0.0838
+    let mean = cos2 / n_fast;
+    assert!(
+        (mean - 0.4).abs() < 5.0 * (0.0838 / n_fast).sqrt(),
+        "<cos^2> = {mean}"
+    );
+}
+
+/// The channel is chosen with the PDG branching ratio of gamma gamma.
+#[test]
+fn dalitz_branching_ratio() {
+    let pi0 = FourVector::from_p3_mass(0.2, 0.1, 0.4, PI0_MASS);
+    let mut rng = event_rng(46, 0);
+    let n = 400_000;
+    let dalitz = (0..n)
+        .filter(|_| matches!(decay_pi0_any(&mut rng, &pi0), Pi0Decay::Dalitz(_)))
+        .count() as f64;
+    let br = 1.0 - PI0_TO_GAMMA_GAMMA;
+    let sigma = (n as f64 * br * (1.0 - br)).sqrt();
+    assert!(
+        (dalitz - n as f64 * br).abs() < 5.0 * sigma,
+        "{dalitz} Dalitz decays"
+    );
 }
 
 #[test]

@@ -61,7 +61,7 @@ struct Args {
     /// Scalar PDG id in the jets file (default: detect the heaviest neutral decaying particle); id of the unshowered scalar (default 35).
     #[arg(long, value_name = "ID", allow_negative_numbers = true)]
     scalar_pid: Option<i32>,
-    /// Neutral pions: decay to two photons, or keep as stable (status 1).
+    /// Neutral pions: decay (to two photons, or to gamma e+ e- in 1.18% of decays), or keep as stable (status 1).
     #[arg(long, value_enum, default_value_t = Pi0Arg::Decay)]
     pi0: Pi0Arg,
     /// Leave out the invisible particle (the annihilation vertex then does not conserve four-momentum).
