@@ -18,8 +18,16 @@
 //!    quirks become status 2 and end in one new vertex whose outgoing particles
 //!    are the pions, the scalar (status 2) and one invisible particle
 //!    ([`INVISIBLE_PID`], status 1) carrying the remaining four-momentum
-//!    (the dark radiation, (1 - efrac) E_kin in the rest frame), so that the
-//!    vertex conserves four-momentum exactly.
+//!    (the dark radiation, (1 - efrac) E_kin + 2m - M_scalar in the rest frame),
+//!    so that the vertex conserves four-momentum.
+//!
+//! Energy is conserved with every particle physical ([`energy_budget`]): when
+//! the jets sample's scalar is heavier than `M - efrac E_kin` allows, the pion
+//! budget is reduced to `M - M_scalar` (the event is counted, and is an error
+//! under `--strict`) and the invisible particle, whose energy is then zero, is
+//! left out; a pair lighter than the scalar cannot be merged (an error for the
+//! event). The invisible particle is never space-like and never has negative
+//! energy.
 //!
 //! pi0s decay to two photons (status 2 pi0 with a decay vertex) unless
 //! [`Pi0Mode::Stable`] keeps them as status 1. Copied particles lose their
@@ -154,6 +162,8 @@ impl Running {
 /// What the merge of one event found.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct EventReport {
+    /// 0-based position of the production event in its file.
+    pub index: u64,
     /// Pions radiated.
     pub n_pions: usize,
     /// Charged pions radiated.
@@ -164,14 +174,181 @@ pub struct EventReport {
     pub quirk_mass: f64,
     /// Pair invariant mass M (GeV).
     pub pair_mass: f64,
-    /// Pion budget E_pi (GeV).
+    /// Pion budget asked for, E_frac E_kin (GeV).
+    pub e_pi_requested: f64,
+    /// Pion budget given, E_pi (GeV): `e_pi_requested`, or less when the scalar
+    /// is too heavy for it ([`energy_budget`]).
     pub e_pi: f64,
+    /// Id of the scalar (from the jets event, or of the unshowered scalar).
+    pub scalar_pid: i32,
     /// Scalar mass of the jets event (GeV), 2m in the unshowered mode.
     pub scalar_mass: f64,
+    /// 1-based position of the jets event in the jets file (0: no jets file).
+    pub jets_position: u64,
+    /// Event number the jets event carries.
+    pub jets_number: i64,
     /// Largest relative four-momentum violation over the vertices the merge wrote.
     pub max_violation: f64,
     /// The scalar mass differed from 2m beyond the tolerance.
     pub mass_warning: bool,
+    /// The scalar was too heavy for the pion budget asked for: `e_pi` is below
+    /// `e_pi_requested` by more than rounding ([`Budget::reduced`]).
+    pub budget_reduced: bool,
+}
+
+impl EventReport {
+    /// Relative deviation of the scalar mass from 2m, (M_scalar - 2m) / 2m.
+    pub fn mass_deviation(&self) -> f64 {
+        (self.scalar_mass - 2.0 * self.quirk_mass) / (2.0 * self.quirk_mass)
+    }
+
+    /// Where the scalar came from and what it is, for messages:
+    /// `jets event 2 (number 2): id 35, m = 2005.1234 GeV`.
+    fn scalar_origin(&self) -> String {
+        let from = if self.jets_position > 0 {
+            format!(
+                "jets event {} (number {})",
+                self.jets_position, self.jets_number
+            )
+        } else {
+            "unshowered".to_string()
+        };
+        format!(
+            "{from}: id {}, m = {:.4} GeV",
+            self.scalar_pid, self.scalar_mass
+        )
+    }
+
+    /// What `--strict` refuses in a merged event: a scalar mass off 2m by more
+    /// than `tolerance` (relative), or a pion budget reduced by a heavy scalar.
+    pub fn strict_problem(&self, tolerance: f64) -> Option<String> {
+        if self.mass_warning {
+            return Some(format!(
+                "the jets scalar (id {}) has mass {:.3} GeV, not 2m = {:.3} GeV within {} ({:+.2}%) (--strict)",
+                self.scalar_pid,
+                self.scalar_mass,
+                2.0 * self.quirk_mass,
+                tolerance,
+                100.0 * self.mass_deviation()
+            ));
+        }
+        if self.budget_reduced {
+            return Some(format!(
+                "the jets scalar (id {}, m = {:.4} GeV) leaves M - M_scalar = {:.4} GeV, less than the pion budget E_frac E_kin = {:.4} GeV (M = {:.4} GeV, 2m = {:.4} GeV) (--strict)",
+                self.scalar_pid,
+                self.scalar_mass,
+                self.e_pi,
+                self.e_pi_requested,
+                self.pair_mass,
+                2.0 * self.quirk_mass
+            ));
+        }
+        None
+    }
+}
+
+/// The context of an event's messages with its jets event named too:
+/// `PRODUCTION CONTEXT, jets event from FILE (event 2, number 2)`.
+pub fn jets_context(context: &str, jets_path: &str, position: u64, number: i64) -> String {
+    format!("{context}, jets event from {jets_path} (event {position}, number {number})")
+}
+
+/// A jets event and where it comes from, for the messages that concern it.
+#[derive(Debug, Clone, Copy)]
+pub struct JetsEvent<'a> {
+    /// The event.
+    pub event: &'a Event,
+    /// The jets file as the user gave it (`-`: standard input).
+    pub path: &'a str,
+    /// 1-based position of the event in the jets file (with `--recycle-jets`
+    /// the position of the event reused, not the production position).
+    pub position: u64,
+}
+
+impl<'a> JetsEvent<'a> {
+    /// A jets event read at 1-based `position` of `path`.
+    pub fn new(event: &'a Event, path: &'a str, position: u64) -> Self {
+        JetsEvent {
+            event,
+            path,
+            position,
+        }
+    }
+}
+
+/// The rest-frame energy bookkeeping of one annihilation (physics.md, items 2
+/// and 8): `M = M_scalar + E_pi + E_invisible`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// The pion budget asked for, E_frac E_kin.
+    pub requested: f64,
+    /// The pion budget given: `min(requested, M - M_scalar)`, never negative.
+    pub e_pi: f64,
+    /// `M - M_scalar - e_pi`, never negative: the invisible energy when the pions take `e_pi`.
+    pub invisible: f64,
+    /// The scalar was too heavy for the budget asked for: `e_pi` is below
+    /// `requested` by more than the rounding of the inputs ([`SCALAR_ROUNDING`] M).
+    /// A scalar of mass 2m read from a file (to ~11 digits) at E_frac = 1 is not.
+    pub reduced: bool,
+}
+
+/// Relative tolerance below which a pair mass under 2m is taken as rounding
+/// of the input (E_kin = 0).
+const MASS_ROUNDING: f64 = 1e-9;
+
+/// Relative tolerance (of M) for the scalar mass read from the jets file,
+/// whose momenta are printed to ~11 significant digits: a pair below the
+/// scalar by less is taken as at its mass, and a pion budget reduced by less
+/// is not counted as reduced.
+pub const SCALAR_ROUNDING: f64 = 1e-7;
+
+/// The energy budget of an annihilation in the pair's rest frame: pair mass
+/// `pair_mass` (M), kinetic energy `kinetic_energy` (E_kin = M - 2m), scalar
+/// mass `scalar_mass` (the jets sample's, which may differ from 2m).
+///
+/// Energy is conserved with every particle physical: the pions get
+/// `E_frac E_kin`, or only what the scalar leaves, `M - M_scalar`, when the
+/// scalar is heavier than `M - E_frac E_kin`; the invisible particle gets the
+/// rest, `M - M_scalar - E_pi >= 0` (zero when the budget was reduced). A pair
+/// lighter than the scalar cannot decay into it: an error (a shortfall below
+/// [`SCALAR_ROUNDING`] M is rounding and is taken as zero).
+///
+/// ```
+/// use quirk_merge::merge::energy_budget;
+/// // M = 2010, 2m = 2000, E_frac = 1: the scalar of a jets sample at 2005 GeV leaves 5 GeV
+/// let b = energy_budget(2010.0, 10.0, 1.0, 2005.0).unwrap();
+/// assert_eq!((b.requested, b.e_pi, b.invisible), (10.0, 5.0, 0.0));
+/// assert!(b.reduced);
+/// // E_frac = 0.6 and a scalar at 1998 GeV: nothing to reduce
+/// let b = energy_budget(2010.0, 10.0, 0.6, 1998.0).unwrap();
+/// assert!(!b.reduced && (b.invisible - 6.0).abs() < 1e-9);
+/// assert!(energy_budget(2010.0, 10.0, 0.6, 2011.0).is_err());
+/// ```
+pub fn energy_budget(
+    pair_mass: f64,
+    kinetic_energy: f64,
+    efrac: f64,
+    scalar_mass: f64,
+) -> std::result::Result<Budget, String> {
+    let requested = efrac * kinetic_energy;
+    let mut left = pair_mass - scalar_mass;
+    if left.is_nan() || left < 0.0 {
+        if left >= -SCALAR_ROUNDING * pair_mass {
+            left = 0.0;
+        } else {
+            return Err(format!(
+                "the quirk pair's invariant mass M = {pair_mass} GeV is below the scalar's mass {scalar_mass} GeV: the pair cannot annihilate into it"
+            ));
+        }
+    }
+    let e_pi = requested.min(left).max(0.0);
+    // left >= e_pi, so the difference is >= 0 in floating point too (and exactly 0 when reduced)
+    Ok(Budget {
+        requested,
+        e_pi,
+        invisible: left - e_pi,
+        reduced: requested - e_pi > SCALAR_ROUNDING * pair_mass,
+    })
 }
 
 /// Totals over a run, printed as the summary.
@@ -193,8 +370,38 @@ pub struct MergeStats {
     pub max_violation: f64,
     /// Events whose jets scalar mass differed from 2m beyond the tolerance.
     pub mass_warnings: u64,
+    /// Of those, the event whose scalar mass was furthest from 2m (the first of equals).
+    pub worst_mass: Option<EventReport>,
+    /// Events whose pion budget was reduced because the jets scalar was too heavy.
+    pub budget_reductions: u64,
+    /// Of those, the event with the largest reduction (the first of equals).
+    pub worst_budget: Option<EventReport>,
     /// Quirk ids found, with counts.
     pub quirk_ids: Vec<(i32, u64)>,
+}
+
+/// Keep in `worst` whichever of it and `new` has the larger `key`; at equal
+/// keys the one of the earlier production event, so the choice does not
+/// depend on the order of accounting (chunks, threads).
+fn keep_worst(worst: &mut Option<EventReport>, new: &EventReport, key: fn(&EventReport) -> f64) {
+    let replace = match worst {
+        None => true,
+        Some(w) => {
+            let (a, b) = (key(new), key(w));
+            a > b || (a == b && new.index < w.index)
+        }
+    };
+    if replace {
+        *worst = Some(*new);
+    }
+}
+
+fn mass_key(r: &EventReport) -> f64 {
+    r.mass_deviation().abs()
+}
+
+fn budget_key(r: &EventReport) -> f64 {
+    r.e_pi_requested - r.e_pi
 }
 
 impl MergeStats {
@@ -206,6 +413,11 @@ impl MergeStats {
         self.max_violation = self.max_violation.max(r.max_violation);
         if r.mass_warning {
             self.mass_warnings += 1;
+            keep_worst(&mut self.worst_mass, r, mass_key);
+        }
+        if r.budget_reduced {
+            self.budget_reductions += 1;
+            keep_worst(&mut self.worst_budget, r, budget_key);
         }
         match self.quirk_ids.iter_mut().find(|(id, _)| *id == r.quirk_pid) {
             Some((_, n)) => *n += 1,
@@ -235,6 +447,13 @@ impl MergeStats {
         self.charged.merge(&o.charged);
         self.max_violation = self.max_violation.max(o.max_violation);
         self.mass_warnings += o.mass_warnings;
+        if let Some(w) = &o.worst_mass {
+            keep_worst(&mut self.worst_mass, w, mass_key);
+        }
+        self.budget_reductions += o.budget_reductions;
+        if let Some(w) = &o.worst_budget {
+            keep_worst(&mut self.worst_budget, w, budget_key);
+        }
         for &(id, n) in &o.quirk_ids {
             match self.quirk_ids.iter_mut().find(|(i, _)| *i == id) {
                 Some((_, m)) => *m += n,
@@ -284,11 +503,46 @@ impl std::fmt::Display for MergeStats {
             self.charged.std()
         )?;
         if self.mass_warnings > 0 {
-            writeln!(
+            write!(
                 f,
-                "warning: {} events had a jets scalar whose mass is not 2m within the tolerance",
+                "warning: {} events had a jets scalar whose mass is not 2m within the tolerance (--mass-tolerance)",
                 self.mass_warnings
             )?;
+            if let Some(w) = &self.worst_mass {
+                write!(
+                    f,
+                    "; the furthest off, production event {}, {}, against 2m = {:.4} GeV ({:+.2}%){}",
+                    w.index + 1,
+                    w.scalar_origin(),
+                    2.0 * w.quirk_mass,
+                    100.0 * w.mass_deviation(),
+                    if w.mass_deviation() < -0.5 {
+                        ": is the jets file a sample of the 2m scalar?"
+                    } else {
+                        ""
+                    }
+                )?;
+            }
+            writeln!(f)?;
+        }
+        if self.budget_reductions > 0 {
+            write!(
+                f,
+                "warning: {} events had a jets scalar heavier than M - E_frac E_kin: their pion budget was reduced to M - M_scalar, the energy the scalar leaves",
+                self.budget_reductions
+            )?;
+            if let Some(w) = &self.worst_budget {
+                write!(
+                    f,
+                    "; the largest reduction, production event {}, {}, M = {:.4} GeV: E_pi = {:.4} instead of {:.4} GeV",
+                    w.index + 1,
+                    w.scalar_origin(),
+                    w.pair_mass,
+                    w.e_pi,
+                    w.e_pi_requested
+                )?;
+            }
+            writeln!(f)?;
         }
         write!(
             f,
@@ -385,9 +639,25 @@ pub fn find_quirk_pair(ev: &Event, pid: Option<i32>) -> std::result::Result<Quir
     }
 }
 
+/// True for the ids that can be taken for the scalar when `--scalar-pid` is
+/// not given: electrically neutral (or unknown, as beyond-the-Standard-Model
+/// ids are) and not a quark, gluon, hadron (PDG ids with quark content, 100
+/// and above in the Standard-Model table: a QCD sample's K0S or D0 is never the
+/// annihilation scalar), nucleus or generator-internal record (81-100:
+/// strings, clusters, the system).
+fn may_be_scalar(pdg_id: i32) -> bool {
+    let a = pdg_id.unsigned_abs();
+    pdg::charge3(pdg_id).is_none_or(|c| c == 0)
+        && !(1..=8).contains(&a)
+        && a != 21
+        && !(81..=100).contains(&a)
+        && !(a >= 100 && pdg::is_known(pdg_id))
+}
+
 /// Find the heavy scalar of a jets event: with `pid`, the last copy of it;
 /// otherwise the heaviest last-copy particle that decays (has an end vertex
-/// with outgoing particles) and is electrically neutral.
+/// with outgoing particles), is electrically neutral and is not a parton,
+/// hadron or generator-internal record (a QCD sample then has none: an error).
 pub fn find_scalar(ev: &Event, pid: Option<i32>) -> std::result::Result<ParticleId, String> {
     let decays = |i: ParticleId| {
         ev.particle(i)
@@ -400,11 +670,7 @@ pub fn find_scalar(ev: &Event, pid: Option<i32>) -> std::result::Result<Particle
         let p = ev.particle(i);
         let wanted = match pid {
             Some(id) => p.pdg_id == id,
-            None => {
-                pdg::charge3(p.pdg_id).is_none_or(|c| c == 0)
-                    && !(1..=8).contains(&p.pdg_id.abs())
-                    && p.pdg_id != 21
-            }
+            None => may_be_scalar(p.pdg_id),
         };
         if wanted && is_last_copy(ev, i) && decays(i) {
             let m = p.momentum.mass();
@@ -416,8 +682,45 @@ pub fn find_scalar(ev: &Event, pid: Option<i32>) -> std::result::Result<Particle
     match (best, pid) {
         (Some((_, i)), _) => Ok(i),
         (None, Some(id)) => Err(format!("no decaying particle with id {id}")),
-        (None, None) => Err("no decaying neutral heavy particle (give --scalar-pid)".into()),
+        (None, None) => Err(
+            "no decaying neutral heavy particle other than partons and hadrons: not a sample of a heavy scalar decaying to jets (a QCD sample?), or give --scalar-pid"
+                .into(),
+        ),
     }
+}
+
+/// How the file an event was read from names particle `p`: its HepMC2
+/// barcode, its line among the event's particles in LHE, its id (position + 1)
+/// in HepMC3.
+fn particle_label(ev: &Event, p: ParticleId) -> String {
+    let i = p.index();
+    if let Some(q) = ev.particles.get(i).filter(|q| q.barcode != 0) {
+        return q.barcode.to_string();
+    }
+    match &ev.lhe {
+        Some(lhe) if lhe.synthesized_beams => match i.checked_sub(2) {
+            Some(k) => (k + 1).to_string(),
+            None => format!("(beam {}, from the init block)", i + 1),
+        },
+        _ => (i + 1).to_string(),
+    }
+}
+
+/// How the file an event was read from names vertex `v`: `vertex -53` (its
+/// HepMC2 barcode, or its HepMC3 id -(position + 1)); LHE has no vertex ids,
+/// so there it is named by the particles that enter it.
+fn vertex_label(ev: &Event, v: usize) -> String {
+    let Some(vx) = ev.vertices.get(v) else {
+        return format!("vertex -{}", v + 1);
+    };
+    if vx.barcode != 0 {
+        return format!("vertex {}", vx.barcode);
+    }
+    if ev.lhe.is_some() {
+        let mothers: Vec<String> = vx.incoming.iter().map(|&p| particle_label(ev, p)).collect();
+        return format!("the vertex of mothers {}", mothers.join(", "));
+    }
+    format!("vertex -{}", v + 1)
 }
 
 /// Relative four-momentum violation at a vertex: |sum in - sum out| / E_in.
@@ -457,18 +760,26 @@ impl Merger {
 
     /// Merge production event `prod` (at 0-based input position `index`, which
     /// selects its random stream) with an optional jets event into `out`.
-    /// `context` names the event in errors.
+    /// `context` names the production event in errors; errors that concern the
+    /// jets event name it too ([`jets_context`]).
     pub fn merge_event(
         &mut self,
         index: u64,
         prod: &Event,
-        jets: Option<&Event>,
+        jets: Option<JetsEvent<'_>>,
         out: &mut Event,
         context: &str,
     ) -> Result<EventReport> {
         let err = |message: String| Error::Event {
             context: context.to_string(),
             message,
+        };
+        let jets_err = |message: String| match &jets {
+            Some(j) => Error::Event {
+                context: jets_context(context, j.path, j.position, j.event.number),
+                message,
+            },
+            None => err(message),
         };
         let pair = find_quirk_pair(prod, self.config.quirk_pid).map_err(err)?;
         let pq = prod.particle(pair.quirk).momentum;
@@ -496,7 +807,7 @@ impl Merger {
         }
         let mut e_kin = m_pair - 2.0 * m;
         if e_kin < 0.0 {
-            if e_kin > -1e-9 * m_pair {
+            if e_kin > -MASS_ROUNDING * m_pair {
                 e_kin = 0.0;
             } else {
                 return Err(err(format!(
@@ -505,8 +816,39 @@ impl Merger {
                 )));
             }
         }
-        let e_pi = self.config.efrac * e_kin;
         let beta = p_pair.boost_to_lab();
+
+        // the scalar first: its mass sets what the pions may take
+        let scalar = match &jets {
+            Some(j) => {
+                let jev = j.event;
+                let s = find_scalar(jev, self.config.scalar_pid).map_err(jets_err)?;
+                let sp = jev.particle(s);
+                let mass = sp.momentum.mass();
+                if !(sp.momentum.is_finite() && mass > 0.0) {
+                    return Err(jets_err(format!(
+                        "the scalar's momentum ({}, {}, {}, {}) GeV is not that of a massive particle",
+                        sp.momentum.px, sp.momentum.py, sp.momentum.pz, sp.momentum.e
+                    )));
+                }
+                Some(s)
+            }
+            None => None,
+        };
+        let (scalar_pid, scalar_mass) = match (&jets, scalar) {
+            (Some(j), Some(s)) => {
+                let sp = j.event.particle(s);
+                (sp.pdg_id, sp.momentum.mass())
+            }
+            // 2m, or M when M is below 2m by rounding (E_kin taken as 0 above)
+            _ => (
+                self.config.scalar_pid.unwrap_or(DEFAULT_SCALAR_PID),
+                (2.0 * m).min(m_pair),
+            ),
+        };
+        let budget = energy_budget(m_pair, e_kin, self.config.efrac, scalar_mass)
+            .map_err(|e| jets_err(format!("{e} (id {scalar_pid}; 2m = {} GeV)", 2.0 * m)))?;
+        let e_pi = budget.e_pi;
 
         let mut rng = radiation::event_rng(self.config.seed, index);
         self.radiator
@@ -553,10 +895,17 @@ impl Merger {
         let mut written_vertices = vec![v_ann];
 
         let mut report = EventReport {
+            index,
             quirk_pid: pair.pid,
             quirk_mass: m,
             pair_mass: m_pair,
+            e_pi_requested: budget.requested,
             e_pi,
+            scalar_pid,
+            scalar_mass,
+            jets_position: jets.as_ref().map_or(0, |j| j.position),
+            jets_number: jets.as_ref().map_or(0, |j| j.event.number),
+            budget_reduced: budget.reduced,
             ..Default::default()
         };
         for pion in &self.pions {
@@ -593,21 +942,10 @@ impl Merger {
         report.n_pions = self.pions.len();
 
         // the scalar, at rest in the diquirk frame, then boosted
-        let scalar_pid;
-        let scalar_mass;
-        match jets {
-            Some(jev) => {
-                let s = find_scalar(jev, self.config.scalar_pid)
-                    .map_err(|e| err(format!("jets event: {e}")))?;
+        match (&jets, scalar) {
+            (Some(j), Some(s)) => {
+                let jev = j.event;
                 let sp = jev.particle(s);
-                scalar_pid = sp.pdg_id;
-                scalar_mass = sp.momentum.mass();
-                if !(sp.momentum.is_finite() && scalar_mass > 0.0) {
-                    return Err(err(format!(
-                        "jets event: the scalar's momentum ({}, {}, {}, {}) GeV is not that of a massive particle",
-                        sp.momentum.px, sp.momentum.py, sp.momentum.pz, sp.momentum.e
-                    )));
-                }
                 let rest = FourVector::new(0.0, 0.0, 0.0, scalar_mass).boost(beta);
                 let reframe = Reframe::new(&sp.momentum, &rest);
                 let origin = sp
@@ -616,13 +954,11 @@ impl Merger {
                     .unwrap_or_default();
                 let copied = self
                     .copy_tree(jev, s, out, &reframe, origin, position, max_tag)
-                    .map_err(|e| err(format!("jets event: {e}")))?;
+                    .map_err(jets_err)?;
                 out.add_outgoing(v_ann, copied.0);
                 written_vertices.extend(copied.1);
             }
-            None => {
-                scalar_pid = self.config.scalar_pid.unwrap_or(DEFAULT_SCALAR_PID);
-                scalar_mass = 2.0 * m;
+            _ => {
                 let ps = FourVector::new(0.0, 0.0, 0.0, scalar_mass).boost(beta);
                 let sid = out.add_particle(Particle::new(scalar_pid, 2, ps, scalar_mass));
                 out.add_outgoing(v_ann, sid);
@@ -649,20 +985,37 @@ impl Merger {
                 written_vertices.push(vd);
             }
         }
-        report.scalar_mass = scalar_mass;
-        report.mass_warning =
-            ((scalar_mass - 2.0 * m) / (2.0 * m)).abs() > self.config.mass_tolerance;
-        let _ = scalar_pid;
+        report.mass_warning = report.mass_deviation().abs() > self.config.mass_tolerance;
 
-        if self.config.invisible {
+        // The invisible particle. Its rest-frame energy is what neither the
+        // scalar nor the pions took (a budget too small for two pions makes
+        // none and leaves it all here); it is zero when the budget was reduced
+        // to what the scalar leaves, and the particle is then left out.
+        let e_invisible = if self.pions.is_empty() {
+            budget.invisible + e_pi
+        } else {
+            budget.invisible
+        };
+        if self.config.invisible && e_invisible > 0.0 {
             let used: FourVector = out
                 .vertex(v_ann)
                 .outgoing
                 .iter()
                 .map(|&p| out.particle(p).momentum)
                 .sum();
-            let rest = p_pair - used;
-            let inv = out.add_particle(Particle::new(INVISIBLE_PID, 1, rest, rest.mass().max(0.0)));
+            // What the vertex leaves over conserves four-momentum exactly; when
+            // the invisible energy is as small as the rounding of the others
+            // that can come out space-like or of negative energy, and the
+            // particle is then built on shell instead (energy conserved to the
+            // rounding).
+            let mut rest = p_pair - used;
+            let mut mass = rest.mass().max(0.0);
+            if !(rest.e > 0.0 && rest.m2() >= 0.0) {
+                let q = FourVector::new(0.0, 0.0, 0.0, e_invisible).boost(beta);
+                rest = FourVector::from_p3_mass(q.px, q.py, q.pz, e_invisible);
+                mass = e_invisible;
+            }
+            let inv = out.add_particle(Particle::new(INVISIBLE_PID, 1, rest, mass));
             out.add_outgoing(v_ann, inv);
         }
         // f64::max would pass over a NaN: a non-finite momentum (from the jets
@@ -670,7 +1023,7 @@ impl Merger {
         for &v in &written_vertices {
             let violation = vertex_violation(out, v);
             if !violation.is_finite() {
-                return Err(err(
+                return Err(jets_err(
                     "a vertex of the merged decay tree has a non-finite four-momentum (from the jets event)".into(),
                 ));
             }
@@ -745,9 +1098,9 @@ impl Merger {
                     .find(|p| !in_tree.get(p.index()).copied().unwrap_or(false))
                 {
                     return Err(format!(
-                        "the scalar's decay tree is not self-contained: vertex {} also takes particle {} from outside the tree",
-                        vi + 1,
-                        inc.0 + 1
+                        "the scalar's decay tree is not self-contained: {} also takes particle {} from outside the tree",
+                        vertex_label(src, vi),
+                        particle_label(src, inc)
                     ));
                 }
             }

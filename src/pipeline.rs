@@ -4,7 +4,7 @@
 use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
 use crate::io::{self, AnyReader, AnyWriter, Format, Output, WriteOptions};
-use crate::merge::{MergeConfig, MergeStats, Merger};
+use crate::merge::{JetsEvent, MergeConfig, MergeStats, Merger};
 use std::sync::Arc;
 
 /// Everything a merge run needs.
@@ -83,6 +83,23 @@ impl JetsSource {
             cached_particles: 0,
             cache_limit,
         })
+    }
+
+    /// The 1-based position in the jets file of the event [`JetsSource::event_for`]
+    /// gave for production position `index` (asked after it).
+    fn position_of(&self, index: u64) -> u64 {
+        match self.count {
+            Some(n) if n > 0 => index % n + 1,
+            _ => index + 1,
+        }
+    }
+
+    /// The jets event that belongs to production position `index` (index
+    /// modulo the file's event count when recycling), with its 1-based
+    /// position in the jets file.
+    fn event_with_position(&mut self, index: u64) -> Result<(Arc<Event>, u64)> {
+        let event = self.event_for(index)?;
+        Ok((event, self.position_of(index)))
     }
 
     /// The jets event that belongs to production position `index` (index
@@ -175,28 +192,42 @@ fn announce(job: &MergeJob, report: &crate::merge::EventReport) {
             " (detected)"
         },
         report.scalar_mass,
-        if job.jets.is_some() {
-            " (from the jets file)"
-        } else {
-            " (unshowered g g)"
+        match (&job.jets, job.config.scalar_pid) {
+            (Some(_), None) => format!(" (id {}, detected in the jets file)", report.scalar_pid),
+            (Some(_), Some(_)) => format!(" (id {} in the jets file)", report.scalar_pid),
+            (None, _) => " (unshowered g g)".to_string(),
         },
     ));
 }
 
-/// The `--strict` check of a merged event.
+/// The `--strict` check of a merged event: a scalar-mass warning or a pion
+/// budget reduced by a heavy scalar is an error naming both events.
 fn strict_check(job: &MergeJob, context: &str, report: &crate::merge::EventReport) -> Result<()> {
-    if job.strict && report.mass_warning {
-        return Err(Error::Event {
-            context: context.to_string(),
-            message: format!(
-                "the jets scalar mass {:.3} GeV is not 2m = {:.3} GeV within {} (--strict)",
-                report.scalar_mass,
-                2.0 * report.quirk_mass,
-                job.config.mass_tolerance
-            ),
-        });
+    if !job.strict {
+        return Ok(());
     }
-    Ok(())
+    match report.strict_problem(job.config.mass_tolerance) {
+        Some(message) => Err(Error::Event {
+            context: match &job.jets {
+                Some(path) if report.jets_position > 0 => crate::merge::jets_context(
+                    context,
+                    path,
+                    report.jets_position,
+                    report.jets_number,
+                ),
+                _ => context.to_string(),
+            },
+            message,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The jets event of an item, named for messages.
+fn named_jets<'a>(job: &'a MergeJob, jets: &'a Option<(Arc<Event>, u64)>) -> Option<JetsEvent<'a>> {
+    jets.as_ref().map(|(event, position)| {
+        JetsEvent::new(event, job.jets.as_deref().unwrap_or("-"), *position)
+    })
 }
 
 fn event_context(job: &MergeJob, index: u64, number: i64) -> String {
@@ -281,10 +312,10 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
             prod.number
         );
         let jets_event = match jets.as_mut() {
-            Some(j) => Some(j.event_for(i)?),
+            Some(j) => Some(j.event_with_position(i)?),
             None => None,
         };
-        match merger.merge_event(i, &prod, jets_event.as_deref(), &mut out, &context) {
+        match merger.merge_event(i, &prod, named_jets(job, &jets_event), &mut out, &context) {
             Ok(report) => {
                 strict_check(job, &context, &report)?;
                 if !announced && job.verbose {
@@ -367,7 +398,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                     }
                     processed += 1;
                     let jets_event = match jets.as_mut() {
-                        Some(j) => Some(j.event_for(i)?),
+                        Some(j) => Some(j.event_with_position(i)?),
                         None => None,
                     };
                     if run.as_deref().is_none_or(|r| grew(r, reader.run_info())) {
@@ -398,7 +429,13 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let process = |merger: &mut Merger, item: &mut ordered::Item, out: &mut Event| {
         let context = event_context(job, item.index, item.event.number);
         merger
-            .merge_event(item.index, &item.event, item.jets.as_deref(), out, &context)
+            .merge_event(
+                item.index,
+                &item.event,
+                named_jets(job, &item.jets),
+                out,
+                &context,
+            )
             .map(|r| (r, context))
     };
     let account = |outcome: ordered::Outcome<(crate::merge::EventReport, String)>| -> Result<()> {
@@ -507,7 +544,8 @@ pub(crate) mod ordered {
     pub(crate) struct Item {
         pub index: u64,
         pub event: Event,
-        pub jets: Option<Arc<Event>>,
+        /// The jets event and its 1-based position in the jets file.
+        pub jets: Option<(Arc<Event>, u64)>,
         pub run: Arc<RunInfo>,
     }
 

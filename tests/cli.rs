@@ -1377,7 +1377,7 @@ fn merge_refuses_jets_events_with_non_finite_momenta() {
     };
     let cases = [
         ("ok.hepmc3", jets("2000", "0"), None),
-        ("scalar_nan.hepmc3", jets("nan", "0"), Some("jets event: the scalar's momentum (0, 0, 0, NaN) GeV is not that of a massive particle")),
+        ("scalar_nan.hepmc3", jets("nan", "0"), Some("the scalar's momentum (0, 0, 0, NaN) GeV is not that of a massive particle")),
         ("daughter_nan.hepmc3", jets("2000", "nan"), Some("a vertex of the merged decay tree has a non-finite four-momentum (from the jets event)")),
         ("daughter_inf.hepmc3", jets("2000", "inf"), Some("a vertex of the merged decay tree has a non-finite four-momentum (from the jets event)")),
     ];
@@ -1461,4 +1461,243 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     let r = run(CONVERT, &[i, path_str(&out), "-q"]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     assert_eq!(read_events(&out).len(), 4);
+}
+
+/// A HepMC3 jets file of events (number, scalar id, scalar mass, bad): a scalar at rest
+/// decaying to two gluons, one of which splits again; in a `bad` event the last vertex
+/// (-3) also takes particle 4, a gluon from outside the scalar's tree.
+fn jets_hepmc3(events: &[(i64, i32, f64, bool)]) -> String {
+    let mut t = String::from("HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\n");
+    for &(number, id, ms, bad) in events {
+        let h = ms / 2.0;
+        t.push_str(&format!(
+            "E {number} 3 7\nU GEV MM\nP 1 0 2212 0 0 6500 6500 0.938 4\nP 2 0 2212 0 0 -6500 6500 0.938 4\n\
+             V -1 0 [1,2]\nP 3 -1 {id} 0 0 0 {ms:?} {ms:?} 2\nP 4 -1 21 0 0 10 10 0 {}\nV -2 0 [3]\n\
+             P 5 -2 21 0 0 {h:?} {h:?} 0 2\nP 6 -2 21 0 0 {:?} {h:?} 0 1\nV -3 0 [{}]\n\
+             P 7 -3 21 0 0 {h:?} {h:?} 0 1\n",
+            if bad { 2 } else { 1 },
+            -h,
+            if bad { "4,5" } else { "5" },
+        ));
+    }
+    t.push_str("HepMC::Asciiv3-END_EVENT_LISTING\n");
+    t
+}
+
+/// An error in a jets event names the jets file and the jets event (its position in
+/// the jets file and its number, which differ from the production event's under
+/// --recycle-jets and --skip) and the vertex id as the file writes it (-3).
+#[test]
+fn a_jets_event_error_names_the_jets_file_and_event() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(6, &[]));
+    let jets = file(
+        dir.path(),
+        "jets.hepmc3",
+        jets_hepmc3(&[
+            (101, 35, 2000.0, false),
+            (102, 35, 2000.0, true),
+            (103, 35, 2000.0, false),
+        ]),
+    );
+    let (p, j) = (path_str(&prod), path_str(&jets));
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    // --skip 3: production event 5 (position 4) takes jets event 4 mod 3 + 1 = 2
+    let says = format!(
+        "{p} (event 5, number 5), jets event from {j} (event 2, number 102): the scalar's decay tree is not self-contained: vertex -3 also takes particle 4 from outside the tree"
+    );
+    let base = [
+        p,
+        "--efrac",
+        "0.5",
+        "--jets",
+        j,
+        "--recycle-jets",
+        "--skip",
+        "3",
+        "-o",
+        o,
+    ];
+    for threads in ["1", "2"] {
+        let mut args = base.to_vec();
+        args.extend(["--threads", threads]);
+        let r = run(MERGE, &args);
+        assert_eq!(r.code, Some(3), "{}", r.stderr);
+        assert!(
+            r.stderr.contains(&format!("quirk-merge: error: {says}\n")),
+            "{}",
+            r.stderr
+        );
+        args.push("--skip-bad");
+        let r = run(MERGE, &args);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("events: 3 in, 2 out, 1 skipped\n")
+                && r.stderr.contains(&format!("  skipped event 5: {says}\n")),
+            "{}",
+            r.stderr
+        );
+    }
+}
+
+/// A jets scalar heavier than E_frac E_kin allows (2080 GeV for 2m = 2000, E_kin
+/// 200-280 GeV, E_frac = 1): the pions get M - M_scalar, no particle has negative
+/// energy, the summary counts the events, --strict refuses them naming both events; a
+/// pair lighter than the scalar cannot be merged (an error for the event).
+#[test]
+fn merge_with_a_heavy_jets_scalar_reduces_the_pion_budget() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(3, &[]));
+    let heavy = file(
+        dir.path(),
+        "heavy.hepmc3",
+        jets_hepmc3(&[
+            (101, 35, 2080.0, false),
+            (102, 35, 2080.0, false),
+            (103, 35, 2080.0, false),
+        ]),
+    );
+    let (p, j) = (path_str(&prod), path_str(&heavy));
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("heavy{threads}.hepmc2"));
+        let r = run(
+            MERGE,
+            &[
+                p,
+                "--efrac",
+                "1",
+                "--jets",
+                j,
+                "--threads",
+                threads,
+                "-o",
+                path_str(&out),
+            ],
+        );
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        assert!(
+            r.stderr.contains(
+                "warning: 3 events had a jets scalar heavier than M - E_frac E_kin: their pion budget was reduced to M - M_scalar"
+            ) && r.stderr.contains("id 35, m = 2080.0000 GeV")
+                && !r.stderr.contains("mass is not 2m"),
+            "{}",
+            r.stderr
+        );
+        let events = read_events(&out);
+        assert_eq!(events.len(), 3);
+        for ev in &events {
+            for q in &ev.particles {
+                assert!(q.momentum.e >= 0.0, "{q:?}");
+                assert_ne!(q.pdg_id, 4_900_021, "no energy is left for it");
+            }
+        }
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1], "--threads changes the output");
+    let out = dir.path().join("strict.hepmc2");
+    let o = path_str(&out);
+    let r = run(
+        MERGE,
+        &[p, "--efrac", "1", "--jets", j, "--strict", "-o", o],
+    );
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(&format!(
+            "quirk-merge: error: {p} (event 1, number 1), jets event from {j} (event 1, number 101): the jets scalar (id 35, m = 2080.0000 GeV) leaves M - M_scalar = 120.0000 GeV, less than the pion budget E_frac E_kin = 200.0000 GeV"
+        )),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+    // E_frac = 0.5 leaves room: nothing reduced, --strict passes
+    let r = run(
+        MERGE,
+        &[p, "--efrac", "0.5", "--jets", j, "--strict", "-o", o],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(!r.stderr.contains("warning"), "{}", r.stderr);
+    // a scalar of 2250 GeV: the pairs of M = 2200 and 2240 GeV cannot decay into it
+    let heavier = file(
+        dir.path(),
+        "heavier.hepmc3",
+        jets_hepmc3(&[
+            (101, 35, 2250.0, false),
+            (102, 35, 2250.0, false),
+            (103, 35, 2250.0, false),
+        ]),
+    );
+    let h = path_str(&heavier);
+    let r = run(MERGE, &[p, "--efrac", "0.5", "--jets", h, "-o", o]);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(&format!(
+            "quirk-merge: error: {p} (event 1, number 1), jets event from {h} (event 1, number 101): the quirk pair's invariant mass M = "
+        )) && r.stderr.contains("is below the scalar's mass 2250 GeV"),
+        "{}",
+        r.stderr
+    );
+    let r = run(
+        MERGE,
+        &[p, "--efrac", "0.5", "--jets", h, "--skip-bad", "-o", o],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("events: 3 in, 1 out, 2 skipped\n")
+            && r.stderr.contains(
+                "warning: 1 events had a jets scalar whose mass is not 2m within the tolerance (--mass-tolerance); the furthest off, production event 3, jets event 3 (number 103): id 35, m = 2250.0000 GeV, against 2m = 2000.0000 GeV (+12.50%)\n"
+            ),
+        "{}",
+        r.stderr
+    );
+}
+
+/// A jets file without a heavy scalar (a QCD sample: only hadrons decay) is refused
+/// when the scalar is detected; with --scalar-pid the particle is taken and the
+/// mass warning says which one and by how much it is off.
+#[test]
+fn a_jets_file_without_a_scalar_is_refused_or_named_in_the_warning() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(2, &[]));
+    let qcd = file(
+        dir.path(),
+        "qcd.hepmc3",
+        jets_hepmc3(&[(7, 310, 1.6, false), (8, 310, 1.6, false)]),
+    );
+    let (p, j) = (path_str(&prod), path_str(&qcd));
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    let r = run(MERGE, &[p, "--efrac", "0.5", "--jets", j, "-o", o]);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(&format!(
+            "quirk-merge: error: {p} (event 1, number 1), jets event from {j} (event 1, number 7): no decaying neutral heavy particle other than partons and hadrons"
+        )),
+        "{}",
+        r.stderr
+    );
+    let r = run(
+        MERGE,
+        &[
+            p,
+            "--efrac",
+            "0.5",
+            "--jets",
+            j,
+            "--scalar-pid",
+            "310",
+            "-o",
+            o,
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("scalar mass 1.6000 GeV (id 310 in the jets file)")
+            && r.stderr.contains(
+                "warning: 2 events had a jets scalar whose mass is not 2m within the tolerance (--mass-tolerance); the furthest off, production event 1, jets event 1 (number 7): id 310, m = 1.6000 GeV, against 2m = 2000.0000 GeV (-99.92%): is the jets file a sample of the 2m scalar?\n"
+            ),
+        "{}",
+        r.stderr
+    );
 }

@@ -4,7 +4,7 @@
 use quirk_merge::event::{Event, Particle, Vertex};
 use quirk_merge::kinematics::FourVector;
 use quirk_merge::merge::{
-    find_quirk_pair, find_scalar, vertex_violation, MergeConfig, Merger, INVISIBLE_PID,
+    find_quirk_pair, find_scalar, vertex_violation, JetsEvent, MergeConfig, Merger, INVISIBLE_PID,
 };
 use quirk_merge::pdg;
 use quirk_merge::radiation::{Pi0Mode, RadiationConfig};
@@ -132,7 +132,15 @@ fn every_written_vertex_conserves_four_momentum() {
         let jets = jets_event(2000.0);
         let mut m = Merger::new(config(efrac)).unwrap();
         let mut out = Event::new();
-        let r = m.merge_event(3, &prod, Some(&jets), &mut out, "t").unwrap();
+        let r = m
+            .merge_event(
+                3,
+                &prod,
+                Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+                &mut out,
+                "t",
+            )
+            .unwrap();
         out.check_links().unwrap();
         assert!(
             r.max_violation < 1e-12,
@@ -165,14 +173,24 @@ fn every_written_vertex_conserves_four_momentum() {
             .map(|p| pdg::charge3(p.pdg_id).unwrap())
             .sum();
         assert_eq!(charge, 0);
-        // one invisible record
+        // one invisible record; at E_frac = 1 with a scalar of mass 2m its energy is
+        // zero (or the rounding of the scalar's mass) and it may be left out
         let inv: Vec<_> = out
             .vertex(vq)
             .outgoing
             .iter()
             .filter(|&&p| out.particle(p).pdg_id == INVISIBLE_PID)
             .collect();
-        assert_eq!(inv.len(), 1);
+        if efrac < 1.0 {
+            assert_eq!(inv.len(), 1);
+        } else {
+            assert!(inv.len() <= 1);
+        }
+        assert!(!r.budget_reduced, "a scalar of mass 2m reduces no budget");
+        for &&p in &inv {
+            let q = out.particle(p).momentum;
+            assert!(q.e > 0.0 && q.m2() >= 0.0, "efrac {efrac}: invisible {q:?}");
+        }
         // every particle on shell against its generated mass
         for p in &out.particles[4..] {
             if p.pdg_id == INVISIBLE_PID {
@@ -197,7 +215,14 @@ fn the_scalar_rests_in_the_diquirk_frame() {
     let jets = jets_event(2000.0);
     let mut m = Merger::new(config(0.6)).unwrap();
     let mut out = Event::new();
-    m.merge_event(0, &prod, Some(&jets), &mut out, "t").unwrap();
+    m.merge_event(
+        0,
+        &prod,
+        Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+        &mut out,
+        "t",
+    )
+    .unwrap();
     let pair = find_quirk_pair(&prod, None).unwrap();
     let p_pair = prod.particle(pair.quirk).momentum + prod.particle(pair.antiquirk).momentum;
     let vq = out.particle(pair.quirk).end_vertex.unwrap();
@@ -263,9 +288,30 @@ fn same_seed_same_event_different_position_different_event() {
     let jets = jets_event(2000.0);
     let mut m = Merger::new(config(1.0)).unwrap();
     let (mut a, mut b, mut c) = (Event::new(), Event::new(), Event::new());
-    m.merge_event(11, &prod, Some(&jets), &mut a, "t").unwrap();
-    m.merge_event(11, &prod, Some(&jets), &mut b, "t").unwrap();
-    m.merge_event(12, &prod, Some(&jets), &mut c, "t").unwrap();
+    m.merge_event(
+        11,
+        &prod,
+        Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+        &mut a,
+        "t",
+    )
+    .unwrap();
+    m.merge_event(
+        11,
+        &prod,
+        Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+        &mut b,
+        "t",
+    )
+    .unwrap();
+    m.merge_event(
+        12,
+        &prod,
+        Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+        &mut c,
+        "t",
+    )
+    .unwrap();
     // Debug text compares NaN fields (unset LHE lifetimes) as equal
     assert!(
         format!("{a:?}") == format!("{b:?}"),
@@ -301,7 +347,14 @@ fn merged_output_obeys_the_delphes_rules() {
     let jets = jets_event(2000.0);
     let mut m = Merger::new(config(1.0)).unwrap();
     let mut out = Event::new();
-    m.merge_event(0, &prod, Some(&jets), &mut out, "t").unwrap();
+    m.merge_event(
+        0,
+        &prod,
+        Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+        &mut out,
+        "t",
+    )
+    .unwrap();
     let run = quirk_merge::RunInfo::default();
     let mut w2 = hepmc2::Writer::new(Vec::new(), WriteOptions::default());
     w2.write_event(&out, &run).unwrap();
@@ -316,4 +369,342 @@ fn merged_output_obeys_the_delphes_rules() {
     assert!(r.read_event(&mut back).unwrap());
     assert_eq!(back.particles.len(), out.particles.len());
     assert_eq!(back.vertices.len(), out.vertices.len());
+}
+
+/// The pair's four-momentum, mass and E_kin (m = 1000) of a production event.
+fn pair_of(prod: &Event) -> (FourVector, f64, f64) {
+    let pair = find_quirk_pair(prod, None).unwrap();
+    let p = prod.particle(pair.quirk).momentum + prod.particle(pair.antiquirk).momentum;
+    let m_pair = p.mass();
+    (p, m_pair, m_pair - 2000.0)
+}
+
+/// The particles leaving the annihilation vertex (the one the quirks end in).
+fn annihilation_products<'a>(prod: &Event, out: &'a Event) -> Vec<&'a Particle> {
+    let pair = find_quirk_pair(prod, None).unwrap();
+    let v = out.particle(pair.quirk).end_vertex.unwrap();
+    out.vertex(v)
+        .outgoing
+        .iter()
+        .map(|&p| out.particle(p))
+        .collect()
+}
+
+/// A jets sample's scalar heavier than 2m (the tail of its Breit-Wigner) at
+/// E_frac = 1: the invisible particle used to get E = 2m - M_scalar < 0 in the
+/// pair frame (E = -2.49 GeV in the audit). Now the pions get what the scalar
+/// leaves, M - M_scalar, the event is counted as reduced, and the invisible
+/// particle, with no energy left, is not written.
+#[test]
+fn a_jets_scalar_heavier_than_2m_at_efrac_1_reduces_the_pion_budget() {
+    let prod = production(1000.0, [120.0, -40.0, 800.0]);
+    let (p_pair, m_pair, e_kin) = pair_of(&prod);
+    assert!(e_kin > 20.0, "E_kin {e_kin}");
+    let ms = 2000.0 + 0.5 * e_kin; // within the 5% mass tolerance: no mass warning
+    let jets = jets_event(ms);
+    let mut m = Merger::new(config(1.0)).unwrap();
+    let mut out = Event::new();
+    let r = m
+        .merge_event(
+            3,
+            &prod,
+            Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+            &mut out,
+            "t",
+        )
+        .unwrap();
+    for p in &out.particles {
+        assert!(
+            p.momentum.e >= 0.0,
+            "id {} has negative energy {:?}",
+            p.pdg_id,
+            p.momentum
+        );
+    }
+    assert!(!r.mass_warning);
+    assert!(r.budget_reduced);
+    assert!((r.e_pi_requested - e_kin).abs() < 1e-9 * m_pair);
+    assert!((r.e_pi - (m_pair - ms)).abs() < 1e-9 * m_pair, "{r:?}");
+    let products = annihilation_products(&prod, &out);
+    assert!(
+        products.iter().all(|p| p.pdg_id != INVISIBLE_PID),
+        "no energy is left for the invisible particle"
+    );
+    let pions: FourVector = products
+        .iter()
+        .filter(|p| p.pdg_id.abs() == 211 || p.pdg_id == 111)
+        .map(|p| p.momentum)
+        .sum();
+    assert!((pions.mass() - (m_pair - ms)).abs() < 1e-9 * m_pair);
+    let all: FourVector = products.iter().map(|p| p.momentum).sum();
+    assert!((all - p_pair).max_abs() < 1e-11 * p_pair.e);
+    assert!(r.max_violation < 1e-11, "{}", r.max_violation);
+    // counted in the summary, and what --strict refuses
+    let mut stats = quirk_merge::merge::MergeStats::default();
+    stats.add(&r);
+    assert_eq!(stats.budget_reductions, 1);
+    let text = stats.to_string();
+    assert!(
+        text.contains("warning: 1 events had a jets scalar heavier than M - E_frac E_kin")
+            && text.contains(&format!(
+                "production event 4, jets event 1 (number 0): id 35, m = {ms:.4} GeV"
+            )),
+        "{text}"
+    );
+    assert!(r
+        .strict_problem(0.05)
+        .is_some_and(|s| s.contains("(--strict)")));
+    // E_frac = 0.4 leaves room for this scalar: nothing reduced, a physical invisible particle
+    let mut m = Merger::new(config(0.4)).unwrap();
+    let r = m
+        .merge_event(
+            3,
+            &prod,
+            Some(JetsEvent::new(&jets, "jets.hepmc", 1)),
+            &mut out,
+            "t",
+        )
+        .unwrap();
+    assert!(!r.budget_reduced && r.strict_problem(0.05).is_none());
+    let inv: Vec<_> = annihilation_products(&prod, &out)
+        .into_iter()
+        .filter(|p| p.pdg_id == INVISIBLE_PID)
+        .collect();
+    assert_eq!(inv.len(), 1);
+    let rest = inv[0].momentum.boost(p_pair.boost_to_rest());
+    let want = 0.6 * e_kin + 2000.0 - ms;
+    assert!((rest.e - want).abs() < 1e-9 * m_pair, "{rest:?} vs {want}");
+}
+
+/// Many events, scalar masses around and above 2m, E_frac 0, 0.6 and 1, with
+/// and without jets: energy conserved with every particle physical; the
+/// invisible particle is never space-like nor of negative energy; the budget
+/// is min(E_frac E_kin, M - M_scalar); a pair lighter than the scalar is an
+/// error naming both events.
+#[test]
+fn the_invisible_particle_is_never_space_like_or_of_negative_energy() {
+    use rand::Rng;
+    let mut rng = quirk_merge::radiation::event_rng(2024, 0);
+    let mut out = Event::new();
+    for efrac in [0.0, 0.6, 1.0] {
+        let mut m = Merger::new(config(efrac)).unwrap();
+        let (mut reduced, mut invisible, mut refused) = (0, 0, 0);
+        for k in 0..240u64 {
+            let p = [
+                rng.random_range(-400.0..400.0),
+                rng.random_range(-400.0..400.0),
+                rng.random_range(-1500.0..1500.0),
+            ];
+            let prod = production(1000.0, p);
+            let (p_pair, m_pair, e_kin) = pair_of(&prod);
+            let ms = match k % 5 {
+                0 | 1 => rng.random_range(1990.0..2010.0), // the fixture's Breit-Wigner
+                2 => 2000.0 + rng.random_range(0.0..1.0) * e_kin, // heavier, below M
+                3 => 2000.0,
+                _ => 0.0, // unshowered
+            };
+            let jets = jets_event(ms);
+            let named = (ms > 0.0).then(|| JetsEvent::new(&jets, "j.hepmc", k + 1));
+            let result = m.merge_event(k, &prod, named, &mut out, "p.lhe (event 1)");
+            // the scalar mass as the merge sees it (from the four-vector)
+            let ms = if ms > 0.0 {
+                jets.particles[0].momentum.mass()
+            } else {
+                2000.0_f64.min(m_pair)
+            };
+            let r = match result {
+                Ok(r) => r,
+                Err(e) => {
+                    assert!(ms > m_pair, "k {k}: {e}");
+                    let msg = e.to_string();
+                    assert!(
+                        msg.starts_with(&format!(
+                            "p.lhe (event 1), jets event from j.hepmc (event {}, number 0): the quirk pair's invariant mass M = ",
+                            k + 1
+                        )) && msg.contains("is below the scalar's mass"),
+                        "{msg}"
+                    );
+                    refused += 1;
+                    continue;
+                }
+            };
+            let budget = (efrac * e_kin).min(m_pair - ms);
+            assert!((r.e_pi - budget).abs() < 1e-9 * m_pair, "k {k}: {r:?}");
+            assert_eq!(
+                r.budget_reduced,
+                efrac * e_kin - (m_pair - ms) > 1e-7 * m_pair,
+                "k {k}"
+            );
+            reduced += u32::from(r.budget_reduced);
+            let products = annihilation_products(&prod, &out);
+            let all: FourVector = products.iter().map(|p| p.momentum).sum();
+            assert!((all - p_pair).max_abs() < 1e-10 * p_pair.e, "k {k}");
+            let to_rest = p_pair.boost_to_rest();
+            let pions: f64 = products
+                .iter()
+                .filter(|p| p.pdg_id.abs() == 211 || p.pdg_id == 111)
+                .map(|p| p.momentum.boost(to_rest).e)
+                .sum();
+            if r.n_pions > 0 {
+                assert!((pions - r.e_pi).abs() < 1e-9 * m_pair, "k {k}");
+            }
+            let inv: Vec<_> = products
+                .iter()
+                .filter(|p| p.pdg_id == INVISIBLE_PID)
+                .collect();
+            assert!(inv.len() <= 1);
+            let left = m_pair - ms - pions;
+            match inv.first() {
+                Some(p) => {
+                    invisible += 1;
+                    let q = p.momentum;
+                    assert!(
+                        q.e > 0.0 && q.m2() >= 0.0 && p.mass >= 0.0,
+                        "efrac {efrac} k {k}: invisible {q:?}, mass {}",
+                        p.mass
+                    );
+                    assert!((q.boost(to_rest).e - left).abs() < 1e-9 * m_pair);
+                }
+                None => assert!(left.abs() < 1e-9 * m_pair, "k {k}: {left} GeV lost"),
+            }
+            for p in &out.particles {
+                assert!(p.momentum.e >= 0.0, "k {k}: {:?}", p);
+            }
+        }
+        assert!(invisible > 0, "efrac {efrac}");
+        if efrac > 0.0 {
+            assert!(reduced > 10, "efrac {efrac}: {reduced} reduced");
+        } else {
+            assert_eq!(reduced, 0);
+        }
+        assert!(refused < 60, "efrac {efrac}: {refused} refused");
+    }
+}
+
+/// An error in the jets event's tree names the jets file and event (position and
+/// number) besides the production event, and the ids the jets file gives:
+/// HepMC2 barcodes, HepMC3 ids (vertex -k).
+#[test]
+fn a_jets_tree_error_names_the_jets_event_and_the_ids_in_its_file() {
+    let prod = production(1000.0, [120.0, -40.0, 800.0]);
+    let mut jets = jets_event(2000.0);
+    jets.number = 77;
+    // a particle from outside the scalar's tree enters one of its vertices (index 2)
+    let outside = jets.add_particle(Particle::new(
+        22,
+        2,
+        FourVector::new(0.0, 0.0, 1.0, 1.0),
+        0.0,
+    ));
+    jets.add_outgoing(quirk_merge::VertexId(0), outside);
+    jets.add_incoming(quirk_merge::VertexId(2), outside);
+    let mut m = Merger::new(config(0.5)).unwrap();
+    let mut out = Event::new();
+    let context = "prod.lhe (event 5, number 5)";
+    let e = m
+        .merge_event(
+            4,
+            &prod,
+            Some(JetsEvent::new(&jets, "jets.hepmc3", 2)),
+            &mut out,
+            context,
+        )
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "prod.lhe (event 5, number 5), jets event from jets.hepmc3 (event 2, number 77): the scalar's decay tree is not self-contained: vertex -3 also takes particle {} from outside the tree",
+            outside.0 + 1
+        )
+    );
+    // read from HepMC2: the barcodes
+    for (i, p) in jets.particles.iter_mut().enumerate() {
+        p.barcode = 10001 + i as i32;
+    }
+    for (i, v) in jets.vertices.iter_mut().enumerate() {
+        v.barcode = -51 - i as i32;
+    }
+    let e = m
+        .merge_event(
+            4,
+            &prod,
+            Some(JetsEvent::new(&jets, "jets.hepmc2", 2)),
+            &mut out,
+            context,
+        )
+        .unwrap_err();
+    assert!(
+        e.to_string().ends_with(&format!(
+            "jets.hepmc2 (event 2, number 77): the scalar's decay tree is not self-contained: vertex -53 also takes particle {} from outside the tree",
+            10001 + outside.0
+        )),
+        "{e}"
+    );
+    // errors of the production event name it alone
+    let mut bad = prod.clone();
+    bad.particles[3].pdg_id = 8;
+    let e = m
+        .merge_event(
+            4,
+            &bad,
+            Some(JetsEvent::new(&jets, "jets.hepmc2", 2)),
+            &mut out,
+            context,
+        )
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("prod.lhe (event 5, number 5): no heavy"),
+        "{e}"
+    );
+}
+
+/// Without --scalar-pid no hadron (nor parton, nor generator record) is taken for
+/// the scalar: a QCD sample has none and is refused instead of merged with a
+/// 1.6 GeV "scalar". With --scalar-pid any id is taken, and its mass checked.
+#[test]
+fn a_hadron_is_never_detected_as_the_scalar() {
+    for id in [310, 130, 111, 421, 3122, 92] {
+        let mut j = jets_event(1.6);
+        j.particles[0].pdg_id = id;
+        let e = find_scalar(&j, None).unwrap_err();
+        assert!(e.contains("other than partons and hadrons"), "{id}: {e}");
+        let s = find_scalar(&j, Some(id)).unwrap();
+        assert_eq!(j.particle(s).pdg_id, id);
+    }
+    for id in [35, 25, 9_000_006, 5_000_001, 32, 1_000_022] {
+        let mut j = jets_event(2000.0);
+        j.particles[0].pdg_id = id;
+        let s = find_scalar(&j, None).unwrap();
+        assert_eq!(j.particle(s).pdg_id, id);
+    }
+}
+
+/// The scalar-mass warning says which particle was taken and how far off it is.
+#[test]
+fn the_mass_warning_names_the_scalar_taken_and_its_deviation() {
+    let prod = production(1000.0, [120.0, -40.0, 800.0]);
+    let mut stats = quirk_merge::merge::MergeStats::default();
+    let mut m = Merger::new(config(0.5)).unwrap();
+    let mut out = Event::new();
+    for (k, ms) in [(0, 1890.0), (1, 1500.0), (2, 1850.0)] {
+        let mut jets = jets_event(ms);
+        jets.number = 40 + k as i64;
+        let r = m
+            .merge_event(
+                k,
+                &prod,
+                Some(JetsEvent::new(&jets, "j", k + 1)),
+                &mut out,
+                "t",
+            )
+            .unwrap();
+        assert!(r.mass_warning);
+        stats.add(&r);
+    }
+    let text = stats.to_string();
+    assert!(
+        text.contains("warning: 3 events had a jets scalar whose mass is not 2m within the tolerance (--mass-tolerance); the furthest off, production event 2, jets event 2 (number 41): id 35, m = 1500.0000 GeV, against 2m = 2000.0000 GeV (-25.00%)"),
+        "{text}"
+    );
 }

@@ -58,7 +58,7 @@ struct Args {
     /// Quirk PDG id (default: detect the heavy non-Standard-Model +id/-id pair).
     #[arg(long, value_name = "ID", allow_negative_numbers = true)]
     quirk_pid: Option<i32>,
-    /// Scalar PDG id in the jets file (default: detect the heaviest neutral decaying particle); id of the unshowered scalar (default 35).
+    /// Scalar PDG id in the jets file (default: detect the heaviest neutral decaying particle that is not a parton or hadron); id of the unshowered scalar (default 35).
     #[arg(long, value_name = "ID", allow_negative_numbers = true)]
     scalar_pid: Option<i32>,
     /// Neutral pions: decay to two photons, or keep as stable (status 1).
@@ -87,7 +87,7 @@ struct Args {
     /// Skip events that cannot be merged (no quirk pair, ...) and list them in the summary, instead of failing.
     #[arg(long)]
     skip_bad: bool,
-    /// Fail on any event that is not merged and on scalar-mass warnings.
+    /// Fail on any event that is not merged, on scalar-mass warnings and on pion budgets reduced by a heavy jets scalar.
     #[arg(long, conflicts_with = "skip_bad")]
     strict: bool,
     /// Print floats with N digits after the point in scientific notation instead of the shortest exact form.
