@@ -221,7 +221,12 @@ fn corpus_files_give_the_manifest_counts() {
     assert_eq!(first.vertices[2].outgoing.len(), 3);
     assert_eq!(first.vertices[4].weights, [1.0]);
     let names: Vec<&str> = first.attributes.iter().map(|a| a.name.as_str()).collect();
-    assert_eq!(names, ["GenHeavyIon", "cycles"]);
+    assert_eq!(names, ["cycles"]);
+    // Its `GenHeavyIon` is what we write for these HepMC2 fields: understood, not verbatim.
+    assert_eq!(
+        first.heavy_ion.as_deref(),
+        Some("0 0 0 0 0 0 0 0 0 0 0 0 0")
+    );
 
     let (_, events, _) = read_all(&load(&corpus, FILES[2].0), FILES[2].0);
     assert_eq!(events[4].number, 5);
@@ -504,4 +509,113 @@ fn speed() {
         "read: {n} events, {mb:.1} MB in {read_s:.3} s: {:.0} MB/s",
         mb / read_s
     );
+}
+
+/// One HepMC2 event with the `H` line given (after the `H`).
+fn hepmc2_with_h(h: &str) -> Vec<u8> {
+    format!(
+        "HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n\
+         E 1 -1 -1 -1 -1 0 -1 1 10001 10002 0 1 1.0\nU GEV MM\nC 2.5 0.1\nH {h}\n\
+         F 21 21 0.1 0.2 91.2 1.5 2.5 0 0\n\
+         V -1 0 0 0 0 0 2 1 0\nP 10001 2212 0 0 7000 7000 0.938 4 0 0 -1 0\n\
+         P 10002 2212 0 0 -7000 7000 0.938 4 0 0 -1 0\nP 10003 25 0 0 0 125 125 1 0 0 0 0\n\
+         HepMC::IO_GenEvent-END_EVENT_LISTING\n"
+    )
+    .into_bytes()
+}
+
+fn hepmc2_to_hepmc3(text: &[u8]) -> Vec<u8> {
+    let mut reader = quirk_merge::io::hepmc2::Reader::new(text, "in.hepmc2").unwrap();
+    let mut event = Event::new();
+    assert!(reader.read_event(&mut event).unwrap());
+    write_all(reader.run_info(), &[event], WriteOptions::default())
+}
+
+fn hepmc3_to_hepmc2(text: &[u8]) -> Vec<u8> {
+    let (run, events, err) = read_all(text, "in.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    let mut writer = quirk_merge::io::hepmc2::Writer::new(Vec::new(), WriteOptions::default());
+    for e in &events {
+        writer.write_event(e, &run).unwrap();
+    }
+    writer.finish(&run).unwrap()
+}
+
+fn lines_starting(text: &[u8], prefix: &str) -> Vec<String> {
+    String::from_utf8_lossy(text)
+        .lines()
+        .filter(|l| l.starts_with(prefix))
+        .map(str::to_owned)
+        .collect()
+}
+
+/// A HepMC2 `H` line becomes the `v0` `GenHeavyIon` HepMC3 itself writes for it (HepMC3
+/// cannot parse the 13 bare fields), comes back as the same `H` line, and the HepMC3 output
+/// is a fixed point: reading and writing it again (as joining `--chunk` outputs does) gives
+/// the same bytes, the attribute in the same place.
+#[test]
+fn heavy_ion_line_round_trips_through_hepmc3() {
+    let h = "78 62 51 89 0 0 0 0 0 9.670873e+00 0.000000e+00 0.000000e+00 0.000000e+00";
+    let input = hepmc2_with_h(h);
+    let v3 = hepmc2_to_hepmc3(&input);
+    assert_eq!(
+        lines_starting(&v3, "A 0 GenHeavyIon"),
+        [format!("A 0 GenHeavyIon v0 {h} 0 -1 -1 -1 -1 -1 0 0")]
+    );
+    let (run, events, err) = read_all(&v3, "mid.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    assert_eq!(events[0].heavy_ion.as_deref(), Some(h));
+    assert!(
+        events[0].attributes.is_empty(),
+        "{:?}",
+        events[0].attributes
+    );
+    let again = write_all(&run, &events, WriteOptions::default());
+    assert_eq!(
+        String::from_utf8_lossy(&again),
+        String::from_utf8_lossy(&v3)
+    );
+    let back = hepmc3_to_hepmc2(&v3);
+    assert_eq!(lines_starting(&back, "H "), [format!("H {h}")]);
+}
+
+/// A `GenHeavyIon` with HepMC3-only content (centrality, spectator counts, angles) stays
+/// verbatim, in its place, and still gives HepMC2 its `H` line; the old unversioned
+/// 14-field form does too. The `v1` form has no spectators: no `H` line, kept verbatim.
+#[test]
+fn hepmc3_heavy_ion_gives_the_hepmc2_line() {
+    let event = |hi: &str| {
+        format!(
+            "HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\nE 1 1 3\nU GEV MM\n\
+             A 0 GenCrossSection 2.5 0.1 -1 -1\nA 0 GenHeavyIon {hi}\nA 0 alphaQCD 0.1\n\
+             P 1 0 2212 0 0 7000 7000 0.938 4\nP 2 0 2212 0 0 -7000 7000 0.938 4\n\
+             V -1 0 [1,2]\nP 3 -1 25 0 0 0 125 125 1\nHepMC::Asciiv3-END_EVENT_LISTING\n"
+        )
+        .into_bytes()
+    };
+    let v0 = "v0 5 10 12 50 3 4 20 21 22 7.5 0.3 0.1 70.0 0.25 -1 -1 -1 -1 -1 1 2 0.5 0";
+    let input = event(v0);
+    let back = hepmc3_to_hepmc2(&input);
+    assert_eq!(
+        lines_starting(&back, "H "),
+        ["H 5 10 12 50 3 4 20 21 22 7.5 0.3 0.1 70.0"]
+    );
+    let (run, events, _) = read_all(&input, "v0.hepmc3");
+    let out = write_all(&run, &events, WriteOptions::default());
+    let attrs = lines_starting(&out, "A 0 ");
+    assert_eq!(attrs[1], format!("A 0 GenHeavyIon {v0}"), "{attrs:?}");
+    assert_eq!(attrs.len(), 3, "{attrs:?}");
+    let (run, events, _) = read_all(&out, "again.hepmc3");
+    assert_eq!(write_all(&run, &events, WriteOptions::default()), out);
+
+    let old = "5 10 12 50 3 4 20 21 22 7.5 0.3 0.1 70.0 0.25";
+    let back = hepmc3_to_hepmc2(&event(old));
+    assert_eq!(
+        lines_starting(&back, "H "),
+        ["H 5 10 12 50 3 4 20 21 22 7.5 0.3 0.1 70.0"]
+    );
+    let v1 = "v1 5 10 12 50 20 21 22 7.5 0.3 70.0 0.25 -1 -1 -1 -1 -1 0 0";
+    assert!(lines_starting(&hepmc3_to_hepmc2(&event(v1)), "H ").is_empty());
+    let (_, events, _) = read_all(&event(v1), "v1.hepmc3");
+    assert_eq!(events[0].attributes[0].value, v1);
 }

@@ -1084,6 +1084,44 @@ def check_grown_names(bindir: Path, tmp: Path, rep: Report, timeout: float):
             rep.line("PASS", name, f"pyhepmc reads our {fmt}: names per event")
 
 
+def check_heavy_ion(bindir: Path, tmp: Path, rep: Report, timeout: float):
+    """A HepMC2 H line: pyhepmc must read the same heavy-ion values from our HepMC3
+    (GenHeavyIon) and from the HepMC2 we convert that back to."""
+    name = "generated/hepmc2_heavy_ion"
+    try:
+        import pyhepmc
+    except ImportError:
+        rep.line("SKIP", name, "all", "pyhepmc is not installed")
+        return
+    h = "78 62 51 89 3 4 5 6 7 9.670873e+00 1.250000e-01 3.000000e-01 7.000000e+01"
+    src = tmp / "heavy_ion.hepmc2"
+    src.write_text(
+        "HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n"
+        "E 1 -1 -1 -1 -1 0 -1 1 10001 10002 0 1 1.0\nU GEV MM\n"
+        f"H {h}\nV -1 0 0 0 0 0 2 1 0\n"
+        "P 10001 2212 0 0 7000 7000 0.938 4 0 0 -1 0\nP 10002 2212 0 0 -7000 7000 0.938 4 0 0 -1 0\n"
+        "P 10003 25 0 0 0 125 125 1 0 0 0 0\nHepMC::IO_GenEvent-END_EVENT_LISTING\n")
+    # (pyhepmc has no spectator counts or eccentricity, fields 5, 6 and 12 of the H line)
+    fields = ["Ncoll_hard", "Npart_proj", "Npart_targ", "Ncoll", "N_Nwounded_collisions",
+              "Nwounded_N_collisions", "Nwounded_Nwounded_collisions", "impact_parameter",
+              "event_plane_angle", "sigma_inel_NN"]
+    want = [float(h.split()[i]) for i in (0, 1, 2, 3, 6, 7, 8, 9, 10, 12)]
+    mid = tmp / "heavy_ion.hepmc3"
+    back = tmp / "heavy_ion_back.hepmc2"
+    for dst, fmt, frm in ((mid, "hepmc3", src), (back, "hepmc2", mid)):
+        ok, why = convert(bindir, frm, dst, fmt, None, timeout)
+        if not ok:
+            rep.line("FAIL", name, f"quirk-convert -> {fmt}", why)
+            return
+        with pyhepmc.open(str(dst), "r", format=fmt) as reader:
+            hi = reader.read().heavy_ion
+        got = None if hi is None else [float(getattr(hi, f)) for f in fields]
+        if got is None or not all(close(a, b) for a, b in zip(got, want)):
+            rep.line("FAIL", name, f"pyhepmc reads our {fmt}", f"heavy_ion {got}, expected {want}")
+        else:
+            rep.line("PASS", name, f"pyhepmc reads our {fmt}: heavy-ion values")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dump", nargs=3, metavar=("MODE", "FILE", "OUT"), help=argparse.SUPPRESS)
@@ -1121,6 +1159,8 @@ def main(argv=None) -> int:
             check_file(name, path, bindir, tmp, rep, args.timeout)
         if bindir is not None and (not args.k or args.k in "generated/lhe_weight_id_from_event_13"):
             check_grown_names(bindir, tmp, rep, args.timeout)
+        if bindir is not None and (not args.k or args.k in "generated/hepmc2_heavy_ion"):
+            check_heavy_ion(bindir, tmp, rep, args.timeout)
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)

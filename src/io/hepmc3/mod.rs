@@ -59,7 +59,10 @@
 //!   one, the first copy that parses is understood for the event, the last one
 //!   for particles and vertices (HepMC3 keeps the last value; `flowN` copies
 //!   are all kept as flows). `GenHeavyIon`
-//!   is kept verbatim (its layout is not HepMC2's `H` line).
+//!   (`v0` or unversioned form) gives its HepMC2 fields to `heavy_ion`, for
+//!   HepMC2's `H` line; it is also kept verbatim unless it is exactly what the
+//!   writer makes of those fields (its HepMC3-only fields have no other home).
+//!   A `v1` one (no spectator counts) is only kept verbatim.
 //! - Beams: the first two parentless particles with status 4, completed by
 //!   the first other parentless particles when fewer than two have status 4.
 //! - Weight names are split at `\|`. A names line without `\|` whose single
@@ -98,8 +101,9 @@
 //!   NaN and not 0 (LHE's "unknown" values; reading gives NaN back).
 //!   `GenPdfInfo` always has 9 fields (pdf ids `0 0` when unknown), and an
 //!   empty [`crate::event::CrossSection`] is written as `0 0` like HepMC3 does.
-//!   `Event::heavy_ion` (a HepMC2 `H` line) is written as `GenHeavyIon` as it
-//!   is; HepMC3 parses it only if it has HepMC3's 14 fields.
+//!   `Event::heavy_ion` (a HepMC2 `H` line) is written as the `GenHeavyIon`
+//!   HepMC3 writes for it (`v0`, the 13 fields, `0 -1 -1 -1 -1 -1 0 0`); a
+//!   verbatim `GenHeavyIon` is written instead, in the same place.
 //! - Floats use [`crate::io::WriteOptions::float_style`], integers are
 //!   integers. `max_weights` keeps the first weights, weight names and
 //!   per-weight cross sections. Lines must stay below
@@ -152,6 +156,18 @@ pub const END: &str = "HepMC::Asciiv3-END_EVENT_LISTING";
 
 /// Undo Asciiv3 escaping: `\|` is a newline, `\x` is `x` (so `\\` is `\`).
 /// Bytes that are not UTF-8 are replaced (U+FFFD).
+/// The `GenHeavyIon` value of a HepMC2 `H` line's fields: HepMC3's `v0` form with the
+/// values HepMC3's own HepMC2 reader gives the fields an `H` line lacks (centrality 0, the
+/// user estimate and spectator counts -1, no plane angles or eccentricities), so that
+/// HepMC3 parses it. Fields that are not the 13 of an `H` line stay as they are.
+pub(crate) fn heavy_ion_attribute(fields: &str) -> String {
+    if fields.split_ascii_whitespace().count() == 13 {
+        format!("v0 {fields} 0 -1 -1 -1 -1 -1 0 0")
+    } else {
+        fields.trim().to_owned()
+    }
+}
+
 pub fn unescape(raw: &[u8]) -> String {
     if memchr::memchr(b'\\', raw).is_none() {
         return String::from_utf8_lossy(raw).into_owned();

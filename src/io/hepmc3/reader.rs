@@ -973,6 +973,7 @@ mod seen {
     pub const SIGNAL: u16 = 64;
     pub const XS: u16 = 128;
     pub const PDF: u16 = 256;
+    pub const HEAVY_ION: u16 = 512;
 }
 
 impl Links {
@@ -1342,6 +1343,7 @@ fn event_attribute(event: &mut Event, seen_mask: &mut u16, name: &[u8], value: &
         b"signal_process_vertex" | b"signal_vertex_id" => seen::SIGNAL,
         b"GenCrossSection" => seen::XS,
         b"GenPdfInfo" => seen::PDF,
+        b"GenHeavyIon" => seen::HEAVY_ION,
         _ => return false,
     };
     if *seen_mask & bit != 0 {
@@ -1367,12 +1369,49 @@ fn event_attribute(event: &mut Event, seen_mask: &mut u16, name: &[u8], value: &
             set(&mut event.signal_vertex, vertex)
         }
         seen::XS => set(&mut event.cross_section, cross_section(value)),
+        seen::HEAVY_ION => {
+            // The HepMC2 fields fill `heavy_ion` (so HepMC2 output has its `H` line); the
+            // attribute stays verbatim too unless it is exactly what the writer makes of
+            // them, as HepMC3's later fields (centrality, spectators, ...) have no other home.
+            let Some(fields) = heavy_ion_fields(value) else {
+                return false;
+            };
+            let canonical = super::heavy_ion_attribute(&fields).as_bytes() == value;
+            event.heavy_ion = Some(fields);
+            *seen_mask |= bit;
+            return canonical;
+        }
         _ => set(&mut event.pdf, pdf_info(value)),
     };
     if ok {
         *seen_mask |= bit;
     }
     ok
+}
+
+/// The 13 HepMC2 `H` line fields of a `GenHeavyIon` value, as written: HepMC3's `v0` form
+/// (what HepMC 3.1+ writes) and its older unversioned one (the 13 fields, then centrality).
+/// The `v1` form lacks spectator counts and eccentricity, so it gives none (kept verbatim).
+fn heavy_ion_fields(value: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(value).ok()?;
+    let mut tokens = text.split_ascii_whitespace().peekable();
+    let versioned = tokens.peek()?.starts_with('v');
+    if versioned && tokens.next() != Some("v0") {
+        return None;
+    }
+    let fields: Vec<&str> = tokens.by_ref().take(13).collect();
+    let ints_ok = fields.len() == 13 && fields[..9].iter().all(|t| t.parse::<i32>().is_ok());
+    if !ints_ok
+        || !fields[9..]
+            .iter()
+            .all(|t| parse_f64(t.as_bytes()).is_some())
+    {
+        return None;
+    }
+    if !versioned && tokens.next().is_none() {
+        return None; // HepMC3 fails on an unversioned value without its centrality
+    }
+    Some(fields.join(" "))
 }
 
 /// N of a particle colour-flow attribute `flowN` (`flow1`, `flow2`, ..).

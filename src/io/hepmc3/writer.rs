@@ -640,13 +640,20 @@ impl Lines<'_> {
             }
             self.end_line(start)?;
         }
+        // A verbatim `GenHeavyIon` (one with more than the HepMC2 fields) is written here,
+        // in HepMC3's place for it, not among the other verbatim attributes: else reading
+        // the output and writing it again would move it.
         let heavy_ion_verbatim = event
             .attributes
             .iter()
-            .any(|a| a.target == AttributeTarget::Event && a.name == "GenHeavyIon");
-        if let (Some(h), false) = (&event.heavy_ion, heavy_ion_verbatim) {
+            .position(|a| a.target == AttributeTarget::Event && a.name == "GenHeavyIon");
+        if let Some(i) = heavy_ion_verbatim {
             let start = self.attribute(0, "GenHeavyIon");
-            self.text(h.trim());
+            self.text(&event.attributes[i].value);
+            self.end_line(start)?;
+        } else if let Some(h) = &event.heavy_ion {
+            let start = self.attribute(0, "GenHeavyIon");
+            self.text(&super::heavy_ion_attribute(h));
             self.end_line(start)?;
         }
         if let Some(pdf) = &event.pdf {
@@ -697,7 +704,10 @@ impl Lines<'_> {
             self.int(order.vertex_id(v));
             self.end_line(start)?;
         }
-        for a in &event.attributes {
+        for (i, a) in event.attributes.iter().enumerate() {
+            if Some(i) == heavy_ion_verbatim {
+                continue;
+            }
             check_name(&a.name)?;
             if let AttributeTarget::Vertex(v) = a.target {
                 if v.index() < event.vertices.len() && order.vertex_id(v) == 0 {
