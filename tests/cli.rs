@@ -499,11 +499,15 @@ fn missing_inputs_and_directories_exit_4() {
     let nowhere = dir.path().join("no/such/dir/out.hepmc2");
     let r = run(CONVERT, &[p, path_str(&nowhere)]);
     assert_eq!(r.code, Some(4), "{}", r.stderr);
-    assert!(
-        r.stderr.contains("No such file or directory"),
-        "{}",
-        r.stderr
+    // named by the output given, not by its temporary name beside it
+    let no = dir.path().join("no");
+    let says = format!(
+        "{}: cannot create it: the directory {} does not exist",
+        path_str(&nowhere),
+        path_str(&no.join("such/dir"))
     );
+    assert!(r.stderr.contains(&says), "{}", r.stderr);
+    assert!(!r.stderr.contains(".part-"), "{}", r.stderr);
 }
 
 #[test]

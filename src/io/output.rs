@@ -122,7 +122,7 @@ impl Output {
             }
         }
         let temp = temp_name(&target);
-        let file = create_temporary(&temp).map_err(|e| Error::io(temp.display().to_string(), e))?;
+        let file = create_temporary(&temp).map_err(|e| temporary_error(path, &temp, e))?;
         let out = BufWriter::with_capacity(OUTPUT_BUFFER, file);
         let sink = if gz {
             Sink::GzFile(BlockGzWriter::new(out, level, threads))
@@ -220,6 +220,22 @@ fn ignore_unsupported(e: io::Error) -> io::Result<()> {
     } else {
         Err(e)
     }
+}
+
+/// The error of creating `temp`, the temporary file of output `path`: named
+/// by the output the user gave, and a directory that does not exist said so
+/// (the temporary name, an internal detail, would only puzzle).
+fn temporary_error(path: &str, temp: &Path, e: io::Error) -> Error {
+    let dir = temp.parent().unwrap_or(Path::new("."));
+    if e.kind() == io::ErrorKind::NotFound && !dir.is_dir() {
+        let message = format!(
+            "cannot create it: the directory {} does not exist",
+            dir.display()
+        );
+        return Error::io(path, io::Error::new(e.kind(), message));
+    }
+    let message = format!("{e} (creating its temporary file {})", temp.display());
+    Error::io(path, io::Error::new(e.kind(), message))
 }
 
 fn temp_name(target: &Path) -> PathBuf {
