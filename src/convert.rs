@@ -2,7 +2,7 @@
 //! `--info` summary of a file.
 
 use crate::error::{Error, Result};
-use crate::event::{Event, RunInfo};
+use crate::event::{Event, Process, RunInfo};
 use crate::io::{self, AnyWriter, Format, Output, WriteOptions};
 use std::collections::BTreeMap;
 
@@ -151,6 +151,10 @@ pub fn output_format(path: &str, to: Option<Format>) -> Result<Format> {
 ///
 /// The run information written is that of the first input; weight names must
 /// agree between inputs (an error otherwise, since weights would be mislabelled).
+/// It is taken from the reader at the first event written, its processes (the
+/// cross sections: HepMC2's latest `C` line) at the first event selected by
+/// `--skip`: a chunk writes those of the whole conversion, so that chunks
+/// joined are the single run.
 pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result<ConvertSummary> {
     if opts.threads > 1 {
         return convert_parallel(inputs, output, opts);
@@ -160,18 +164,20 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
     let mut summary = ConvertSummary::default();
     let mut event = Event::new();
     let mut writer: Option<AnyWriter> = None;
-    let (mut run, combined_xs) = if inputs.len() > 1 {
+    let mut join = if inputs.len() > 1 {
         joined_run(inputs)?
     } else {
-        (None, None)
+        Join::default()
     };
+    let mut run: Option<RunInfo> = None;
+    let mut processes = join.processes.clone();
     'inputs: for path in inputs {
-        let mut reader = io::open_reader(path)?;
+        let mut reader = join.open(path)?;
         summary.inputs += 1;
         loop {
             if max_events.is_some_and(|n| summary.written >= n) {
                 if run.is_none() {
-                    run = Some(reader.run_info().clone());
+                    run = Some(first_run(reader.run_info(), processes.as_deref()));
                 }
                 summary.stopped_early = true;
                 break 'inputs;
@@ -180,12 +186,26 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
                 break;
             }
             summary.read += 1;
+            if summary.read > opts.skip && processes.is_none() {
+                processes = Some(reader.run_info().processes.clone());
+            }
             if summary.skipped < skip {
                 summary.skipped += 1;
                 continue;
             }
-            update_run(&mut run, reader.run_info(), path, reader.names_change())?;
-            prepare_event(&mut event, combined_xs, opts.renumber, summary.written);
+            update_run(
+                &mut run,
+                reader.run_info(),
+                processes.as_deref(),
+                path,
+                reader.names_change(),
+            )?;
+            prepare_event(
+                &mut event,
+                join.cross_section,
+                opts.renumber,
+                summary.written,
+            );
             if writer.is_none() {
                 let out = Output::create(output, opts.gzip)?;
                 writer = Some(AnyWriter::new(out, format, opts.write)?);
@@ -196,7 +216,7 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             summary.written += 1;
         }
         if run.is_none() {
-            run = Some(reader.run_info().clone());
+            run = Some(first_run(reader.run_info(), processes.as_deref()));
         }
     }
     let run = run.unwrap_or_default();
@@ -261,11 +281,13 @@ fn convert_parallel(
         check_accounting(&summary, opts)?;
         return Ok(summary);
     }
-    let (mut run, combined_xs) = if inputs.len() > 1 {
+    let mut join = if inputs.len() > 1 {
         joined_run(inputs)?
     } else {
-        (None, None)
+        Join::default()
     };
+    let mut run: Option<RunInfo> = None;
+    let mut processes = join.processes.clone();
     let mut summary = ConvertSummary::default();
     let mut current: Option<Arc<RunInfo>> = None;
     let end_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
@@ -285,9 +307,10 @@ fn convert_parallel(
             if max_events.is_some_and(|n| summary.written >= n) {
                 if run.is_none() {
                     if let Some(r) = reader.as_ref() {
-                        run = Some(r.run_info().clone());
+                        run = Some(first_run(r.run_info(), processes.as_deref()));
                     } else if let Some(path) = inputs.get(input_index) {
-                        run = Some(io::open_reader(path)?.run_info().clone());
+                        let r = join.open(path)?;
+                        run = Some(first_run(r.run_info(), processes.as_deref()));
                     }
                 }
                 if let Ok(mut g) = end_run.lock() {
@@ -303,19 +326,22 @@ fn convert_parallel(
                     }
                     return Ok(None);
                 };
-                reader = Some(io::open_reader(path)?);
+                reader = Some(join.open(path)?);
                 summary.inputs += 1;
             }
             let Some(r) = reader.as_mut() else { continue };
             if !r.read_event(&mut event)? {
                 if run.is_none() {
-                    run = Some(r.run_info().clone());
+                    run = Some(first_run(r.run_info(), processes.as_deref()));
                 }
                 reader = None;
                 input_index += 1;
                 continue;
             }
             summary.read += 1;
+            if summary.read > opts.skip && processes.is_none() {
+                processes = Some(r.run_info().processes.clone());
+            }
             if summary.skipped < skip {
                 summary.skipped += 1;
                 continue;
@@ -324,6 +350,7 @@ fn convert_parallel(
             update_run(
                 &mut run,
                 r.run_info(),
+                processes.as_deref(),
                 &inputs[input_index],
                 r.names_change(),
             )?;
@@ -331,7 +358,12 @@ fn convert_parallel(
             if current.is_none() || before != after {
                 current = Some(Arc::new(run.clone().unwrap_or_default()));
             }
-            prepare_event(&mut event, combined_xs, opts.renumber, summary.written);
+            prepare_event(
+                &mut event,
+                join.cross_section,
+                opts.renumber,
+                summary.written,
+            );
             summary.written += 1;
             let item = ordered::Item {
                 index: summary.read - 1,
@@ -366,25 +398,68 @@ fn write_as_read(
     Ok(())
 }
 
-/// The run information of a join and, when the inputs' cross sections were
-/// combined, the total (pb, error pb) the events should carry.
-pub type JoinedRun = (Option<RunInfo>, Option<(f64, f64)>);
+/// What a join of several inputs changes in the run written: the processes
+/// with the cross sections of all inputs combined (independent runs of the same
+/// processes whose cross sections differ), and the total the events carry.
+/// The run itself is taken as for one input, from the reader at the first event
+/// written (HepMC2 has its cross section only from the events' `C` lines), on
+/// one thread and in pieces alike.
+#[derive(Default)]
+pub struct Join {
+    /// The first input's processes, combined: the run written has them.
+    pub processes: Option<Vec<Process>>,
+    /// The combined total (pb, error pb) every event carries.
+    pub cross_section: Option<(f64, f64)>,
+    /// Standard input's reader, opened to read its run information: the
+    /// conversion reads on from it, since standard input can be read only once.
+    stdin: Option<io::AnyReader>,
+}
 
-/// The run information of a join: the first input's, with the process cross
-/// sections of all inputs combined when they differ (independent runs of the
-/// same processes: per process the inverse-variance weighted mean, or the
-/// event-count weighted mean when an error is zero). Returns the run and,
-/// when combined, the total cross section the events should carry.
-pub fn joined_run(inputs: &[String]) -> Result<JoinedRun> {
+impl Join {
+    /// The reader of input `path`: for standard input the one opened by
+    /// [`joined_run`], if any, else a new one.
+    fn open(&mut self, path: &str) -> Result<io::AnyReader> {
+        match self.stdin.take() {
+            Some(r) if path == "-" => Ok(r),
+            kept => {
+                self.stdin = kept;
+                io::open_reader(path)
+            }
+        }
+    }
+}
+
+/// The run written from the reader's run `this_run`, the first taken: with
+/// `processes` in place of its own when given (those of a join, combined, or
+/// of the selection's first event, see [`convert`]).
+fn first_run(this_run: &RunInfo, processes: Option<&[Process]>) -> RunInfo {
+    let mut run = this_run.clone();
+    if let Some(p) = processes {
+        run.processes = p.to_vec();
+    }
+    run
+}
+
+/// What a join of `inputs` changes in the run written ([`Join`]): when the
+/// process cross sections of the inputs differ, per process the
+/// inverse-variance weighted mean, or the event-count weighted mean when an
+/// error is zero. Standard input (`-`) is read once: its reader is kept for
+/// the conversion.
+pub fn joined_run(inputs: &[String]) -> Result<Join> {
+    let mut join = Join::default();
     let mut runs = Vec::with_capacity(inputs.len());
     for path in inputs {
-        runs.push(io::open_reader(path)?.run_info().clone());
+        let reader = io::open_reader(path)?;
+        runs.push(reader.run_info().clone());
+        if path == "-" {
+            join.stdin = Some(reader);
+        }
     }
-    let Some(first) = runs.first().cloned() else {
-        return Ok((None, None));
+    let Some(first) = runs.first() else {
+        return Ok(join);
     };
     if runs.iter().all(|r| r.processes == first.processes) {
-        return Ok((Some(first), None));
+        return Ok(join);
     }
     let ids: Vec<i32> = first.processes.iter().map(|p| p.id).collect();
     for (r, path) in runs.iter().zip(inputs) {
@@ -395,27 +470,28 @@ pub fn joined_run(inputs: &[String]) -> Result<JoinedRun> {
             )));
         }
     }
-    let counts: Vec<u64> = inputs
-        .iter()
-        .map(|p| io::input::count_events(p))
-        .collect::<Result<_>>()?;
-    let mut run = first;
-    for (k, proc_) in run.processes.iter_mut().enumerate() {
-        let all: Vec<(f64, f64, u64)> = runs
+    let mut processes = first.processes.clone();
+    let mut counts: Option<Vec<u64>> = None;
+    for (k, proc_) in processes.iter_mut().enumerate() {
+        let all: Vec<(f64, f64)> = runs
             .iter()
-            .zip(&counts)
-            .map(|(r, &n)| (r.processes[k].cross_section, r.processes[k].error, n))
+            .map(|r| (r.processes[k].cross_section, r.processes[k].error))
             .collect();
-        if all.iter().all(|&(_, e, _)| e > 0.0) {
-            let wsum: f64 = all.iter().map(|&(_, e, _)| 1.0 / (e * e)).sum();
-            proc_.cross_section = all.iter().map(|&(x, e, _)| x / (e * e)).sum::<f64>() / wsum;
+        if all.iter().all(|&(_, e)| e > 0.0) {
+            let wsum: f64 = all.iter().map(|&(_, e)| 1.0 / (e * e)).sum();
+            proc_.cross_section = all.iter().map(|&(x, e)| x / (e * e)).sum::<f64>() / wsum;
             proc_.error = (1.0 / wsum).sqrt();
         } else {
-            let n: f64 = all.iter().map(|&(_, _, n)| n as f64).sum::<f64>().max(1.0);
-            proc_.cross_section = all.iter().map(|&(x, _, c)| x * c as f64).sum::<f64>() / n;
-            proc_.error = all
-                .iter()
-                .map(|&(_, e, c)| (e * c as f64).powi(2))
+            // the events of every input are counted (once, and only here)
+            let counts = match &mut counts {
+                Some(c) => c,
+                slot => slot.insert(count_joined(inputs)?),
+            };
+            let n: f64 = counts.iter().map(|&c| c as f64).sum::<f64>().max(1.0);
+            let pairs = all.iter().zip(counts.iter());
+            proc_.cross_section = pairs.clone().map(|(&(x, _), &c)| x * c as f64).sum::<f64>() / n;
+            proc_.error = pairs
+                .map(|(&(_, e), &c)| (e * c as f64).powi(2))
                 .sum::<f64>()
                 .sqrt()
                 / n;
@@ -425,11 +501,34 @@ pub fn joined_run(inputs: &[String]) -> Result<JoinedRun> {
             .map(|r| r.processes[k].max_weight)
             .fold(f64::NEG_INFINITY, f64::max);
     }
-    let total = run.total_cross_section();
-    Ok((Some(run), total))
+    let total = RunInfo {
+        processes: processes.clone(),
+        ..Default::default()
+    }
+    .total_cross_section();
+    join.processes = Some(processes);
+    join.cross_section = total;
+    Ok(join)
 }
 
-/// Keep the run information of the first input; HepMC2 learns weight names
+/// The events of each input of a join, for cross sections weighted by them:
+/// standard input cannot be counted before it is converted.
+fn count_joined(inputs: &[String]) -> Result<Vec<u64>> {
+    inputs
+        .iter()
+        .map(|p| {
+            if p == "-" {
+                return Err(Error::Usage(
+                    "the inputs' cross sections differ and some have no error: combining them weights each input by its events, which standard input (-) cannot be counted for before it is read; give it as a file".into(),
+                ));
+            }
+            io::input::count_events(p)
+        })
+        .collect()
+}
+
+/// Keep the run information of the first input (the first taken, with
+/// `processes` in place of its own when given); HepMC2 learns weight names
 /// from its events, so names that extend the known ones are taken up. Other
 /// names are refused: where the reader's names changed at this event
 /// (`change`: the names before it, and where), as bad input there; else
@@ -437,11 +536,12 @@ pub fn joined_run(inputs: &[String]) -> Result<JoinedRun> {
 fn update_run(
     run: &mut Option<RunInfo>,
     this_run: &RunInfo,
+    processes: Option<&[Process]>,
     path: &str,
     change: Option<(&[String], crate::error::Position)>,
 ) -> Result<()> {
     match run {
-        None => *run = Some(this_run.clone()),
+        None => *run = Some(first_run(this_run, processes)),
         Some(r) => {
             let (known, new) = (&r.weight_names, &this_run.weight_names);
             if known != new && !new.is_empty() {

@@ -510,6 +510,80 @@ fn missing_inputs_and_directories_exit_4() {
     assert!(!r.stderr.contains(".part-"), "{}", r.stderr);
 }
 
+/// Run `program` with `input` on its standard input.
+fn run_with_stdin(program: &str, args: &[&str], input: &[u8]) -> Run {
+    let mut child = Command::new(program)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{program}: {e}"));
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.to_vec();
+    let feeder = std::thread::spawn(move || {
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().unwrap();
+    feeder.join().unwrap();
+    Run {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Standard input joined with files, first or after them: it is read once
+/// (the join's look at every input's run information read it to its end
+/// before, and the conversion then found it empty), and the output is that
+/// of the same files named.
+#[test]
+fn standard_input_joins_files() {
+    let dir = tempdir();
+    let a = dir.path().join("a.lhe");
+    let b_text = production_lhe(4, &[]);
+    std::fs::write(&a, production_lhe(3, &[])).unwrap();
+    let b = dir.path().join("b.lhe");
+    std::fs::write(&b, &b_text).unwrap();
+    let (a, b) = (path_str(&a), path_str(&b));
+    for threads in ["1", "2"] {
+        for (first, second) in [(a, b), (b, a)] {
+            let files = dir.path().join("files.hepmc3");
+            let r = run(
+                CONVERT,
+                &[first, second, path_str(&files), "-q", "--threads", threads],
+            );
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            let piped = dir.path().join("piped.hepmc3");
+            let args = if first == b {
+                ["-", a, path_str(&piped), "-q", "--threads", threads]
+            } else {
+                [a, "-", path_str(&piped), "-q", "--threads", threads]
+            };
+            let r = run_with_stdin(CONVERT, &args, b_text.as_bytes());
+            assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+            assert_eq!(read_events(&piped).len(), 7, "{args:?}");
+            assert!(
+                std::fs::read(&piped).unwrap() == std::fs::read(&files).unwrap(),
+                "{args:?}: not the output of the files"
+            );
+        }
+    }
+    // cross sections that differ, one without an error: combined by event
+    // counts, which standard input cannot give before it is read
+    let c_text = b_text.replace(" 1.0 0.01 1.0 1\n", " 2.0 0 1.0 1\n");
+    assert_ne!(c_text, b_text);
+    let out = dir.path().join("combined.hepmc3");
+    let r = run_with_stdin(CONVERT, &[a, "-", path_str(&out)], c_text.as_bytes());
+    assert_eq!(r.code, Some(1), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("standard input (-) cannot be counted"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+}
+
 #[test]
 fn an_event_that_cannot_be_processed_exits_3() {
     let dir = tempdir();

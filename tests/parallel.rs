@@ -498,6 +498,53 @@ fn chunks_hold_every_event_however_the_e_lines_are_written() {
     }
 }
 
+/// HepMC2 whose `C` lines are a running estimate (one per event, each
+/// other): every chunk writes the run of the whole conversion (the one at the
+/// first event selected, not at the chunk's first), so the chunks converted to
+/// LHE have the <init> of the single run, and joined are byte-identical to it
+/// (their <init> cross sections differed and were combined).
+#[test]
+fn chunks_of_running_cross_sections_join_into_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let input = to("dijet.hepmc2");
+    std::fs::write(&input, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    for (format, skip) in [(Format::Lhe, 0), (Format::Lhe, 5), (Format::HepMC3, 5)] {
+        let ext = format.name();
+        let opts = ConvertOptions {
+            to: Some(format),
+            skip,
+            ..Default::default()
+        };
+        let whole = to(&format!("whole.{ext}"));
+        convert::convert(std::slice::from_ref(&input), &whole, &opts).unwrap();
+        for n in [2u64, 3] {
+            let parts: Vec<String> = (1..=n)
+                .map(|i| {
+                    let part = to(&format!("part{i}.{ext}"));
+                    let chunk = ConvertOptions {
+                        chunk: Some((i, n)),
+                        threads: 1 + (i as usize % 2),
+                        ..opts.clone()
+                    };
+                    convert::convert(std::slice::from_ref(&input), &part, &chunk).unwrap();
+                    part
+                })
+                .collect();
+            let joined = to(&format!("joined.{ext}"));
+            let join = ConvertOptions {
+                to: Some(format),
+                ..Default::default()
+            };
+            convert::convert(&parts, &joined, &join).unwrap();
+            assert!(
+                read(Path::new(&joined)) == read(Path::new(&whole)),
+                "{format}, --skip {skip}: {n} chunks joined differ from the single run"
+            );
+        }
+    }
+}
+
 /// The same inputs in pieces: the bytes of one thread (HepMC2 pieces start
 /// at indented `E` lines too, as its reader takes them), and an indented
 /// HepMC3 `E` line, which its reader refuses, the same error.
@@ -799,6 +846,69 @@ fn convert_in_pieces_is_the_sequential_conversion() {
     };
     let s = convert_in_pieces(dir.path(), &[lhe], "out", &all).unwrap();
     assert_eq!((s.read, s.written), (300, 0));
+}
+
+/// Joins whose run is known only from the events (HepMC2: the cross section
+/// of a `C` line, a running estimate that changes from event to event) or is
+/// combined from the inputs' (LHE cross sections that differ): the run
+/// written is that of one thread whatever the threads and pieces, with
+/// `--skip` within the first input, into the second and past both; and a
+/// join writes the run its first input converted alone writes (the run is
+/// the first input's).
+#[test]
+fn joins_write_the_run_of_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let h2 = write("dijet.hepmc2", &fixture_text("qcd_dijet.hepmc2.gz"));
+    let lhe = edited_lhe(|_, b| b.to_string());
+    let process = "3.448803e-02 6.367534e-04 3.448803e-02 1\n";
+    assert!(lhe.contains(process));
+    let lhe_a = write("a.lhe", &lhe);
+    let lhe_b = write(
+        "b.lhe",
+        &lhe.replace(process, "4.0e-02 1.0e-03 3.448803e-02 1\n"),
+    );
+    let init = |path: &Path| {
+        let text = String::from_utf8(read(path)).unwrap();
+        let (a, b) = (text.find("<init>").unwrap(), text.find("</init>").unwrap());
+        text[a..b].to_string()
+    };
+    for (inputs, events) in [
+        (vec![h2.clone(), h2.clone()], 50),
+        (vec![lhe_a, lhe_b], 300),
+    ] {
+        for to in [Format::Lhe, Format::HepMC3] {
+            for skip in [0, 3, events, events + 3, 2 * events] {
+                let opts = ConvertOptions {
+                    to: Some(to),
+                    skip,
+                    ..Default::default()
+                };
+                let s = convert_in_pieces_of(dir.path(), &inputs, "out", &opts, &[2], &[1, 700, 0])
+                    .unwrap_or_else(|e| panic!("{inputs:?} to {to}, skip {skip}: {e}"));
+                assert_eq!(s.read, 2 * events);
+            }
+        }
+    }
+    // the <init> of the HepMC2 join is that of its first input alone
+    let lhe_opts = ConvertOptions {
+        to: Some(Format::Lhe),
+        ..Default::default()
+    };
+    let alone = dir.path().join("alone.lhe");
+    convert::convert(
+        std::slice::from_ref(&h2),
+        alone.to_str().unwrap(),
+        &lhe_opts,
+    )
+    .unwrap();
+    let joined = dir.path().join("joined.lhe");
+    convert::convert(&[h2.clone(), h2], joined.to_str().unwrap(), &lhe_opts).unwrap();
+    assert_eq!(init(&joined), init(&alone));
 }
 
 /// Errors in pieces are those of the sequential run: message, line, event.

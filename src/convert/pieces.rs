@@ -22,7 +22,7 @@
 //! thread, and an input that is no event file fails with the error of one
 //! thread, after bounded memory (the bound, and a line of at most 64 MiB).
 
-use super::{prepare_event, update_run, write_as_read, ConvertOptions, ConvertSummary};
+use super::{first_run, prepare_event, update_run, write_as_read, ConvertOptions, ConvertSummary};
 use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
 use crate::io::split::{Boundary, NoBoundary, Piece, Rest, Splitter};
@@ -135,6 +135,8 @@ struct Local {
 struct Pieces<'a> {
     inputs: &'a [String],
     combined_xs: Option<(f64, f64)>,
+    /// A join's processes, combined: the run written has them (see [`super::Join`]).
+    combined_processes: Option<Vec<crate::event::Process>>,
     renumber: bool,
     /// Per input: event positions are in the events written (LHE numbers
     /// its events by position), not only in error messages.
@@ -241,7 +243,13 @@ impl Pieces<'_> {
             // when the names are those already known)
             let mut run = at.known.run.as_deref().cloned();
             let path = &self.inputs[at.input];
-            update_run(&mut run, reader.run_info(), path, reader.names_change())?;
+            update_run(
+                &mut run,
+                reader.run_info(),
+                self.combined_processes.as_deref(),
+                path,
+                reader.names_change(),
+            )?;
             if run.as_ref() != at.known.run.as_deref() {
                 at.version += 1;
                 at.known = Arc::new(Known {
@@ -269,7 +277,10 @@ impl Pieces<'_> {
             at.version += 1;
             at.known = Arc::new(Known {
                 reader: reader.state(),
-                run: Some(Arc::new(reader.run_info().clone())),
+                run: Some(Arc::new(first_run(
+                    reader.run_info(),
+                    self.combined_processes.as_deref(),
+                ))),
             });
         }
     }
@@ -391,16 +402,18 @@ pub(super) fn convert(
     skip: u64,
     input_formats: &[Format],
 ) -> Result<(ConvertSummary, Work)> {
-    let (_, combined_xs) = if inputs.len() > 1 {
+    // (no input is standard input here: none is kept open)
+    let join = if inputs.len() > 1 {
         super::joined_run(inputs)?
     } else {
-        (None, None)
+        super::Join::default()
     };
     let end_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
     let numbered = input_formats.iter().map(|&f| f == Format::Lhe).collect();
     let pieces = Pieces {
         inputs,
-        combined_xs,
+        combined_xs: join.cross_section,
+        combined_processes: join.processes,
         renumber: opts.renumber,
         numbered,
         latest: Mutex::new(None),
