@@ -967,6 +967,101 @@ fn binary_jets_and_window() {
     assert!(w.hi > 2000.0 && w.lo < 2000.0, "{w:?}");
 }
 
+/// Write an observables CSV of preselected events at the given m_jj (50 tracks, weight 1).
+fn write_observables(path: &Path, m_jj: &[f64], xsec: f64) {
+    let mut w = ObservablesWriter::new(Vec::new(), "mem");
+    for (k, &m) in m_jj.iter().enumerate() {
+        let mut o = event(m, 50, 1.0);
+        o.event = k as i64;
+        o.cross_section_pb = xsec;
+        w.write(&o).unwrap();
+    }
+    std::fs::write(path, w.finish().unwrap()).unwrap();
+}
+
+/// `select --mass M` with several signals of one mass counts all of them in one signal region,
+/// the 68% window of the E_frac = 1 signal (physics.md): each signal used to get its own window,
+/// so a narrow E_frac = 0.2 signal had a region of a few GeV and lost most of its yield.
+#[test]
+fn binary_select_one_signal_region_per_mass() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // E_frac = 1: 2000, 2010, ..., 2090: 68% below 2060 -> window 1970:2060 for m = 1000
+    let s1: Vec<f64> = (0..10).map(|k| 2000.0 + 10.0 * k as f64).collect();
+    // E_frac = 0.2: 2001 .. 2010, its own 68% window would be 1996.5:2007
+    let s02: Vec<f64> = (0..10).map(|k| 2001.0 + k as f64).collect();
+    write_observables(&d.join("s1.csv"), &s1, 1.0);
+    write_observables(&d.join("s02.csv"), &s02, 1.0);
+    write_observables(&d.join("b.csv"), &[1980.0, 2030.0, 2500.0], 100.0);
+    let select = |signals: &[&str], extra: &[&str]| {
+        let mut c = bin();
+        c.args(["select", "--mass", "1000", "--csv", "-"]);
+        for s in signals {
+            c.arg("--signal").arg(d.join(s));
+        }
+        c.arg("--background").arg(d.join("b.csv")).args(extra);
+        c.output().unwrap()
+    };
+    // the preselection row of each signal: (label, window_lo, window_hi, rule, expected S)
+    let rows = |o: &std::process::Output| -> Vec<(String, String, String, String, f64)> {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter(|l| l.contains(",preselection,"))
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let s = f[10].parse().unwrap();
+                (f[0].into(), f[2].into(), f[3].into(), f[4].into(), s)
+            })
+            .collect()
+    };
+    let all_s = 140.0 * 1000.0 * 1.0; // every signal event in the region
+                                      // as the --help example: the E_frac = 1 signal first, no --efrac
+    let o = select(&["s1.csv", "s02.csv"], &[]);
+    let got = rows(&o);
+    assert_eq!(got.len(), 2);
+    for (label, lo, hi, _, s) in &got {
+        assert_eq!((lo.as_str(), hi.as_str()), ("1970.0", "2060.0"), "{label}");
+        assert!(
+            close(*s, if label == "s1" { 0.7 * all_s } else { all_s }, 1e-12),
+            "{label}: {s}"
+        );
+    }
+    assert_eq!(
+        (got[0].3.as_str(), got[1].3.as_str()),
+        ("68% rule", "68% rule of s1")
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("s02: signal region 1970:2060 GeV (68% rule of s1)"),
+        "{err}"
+    );
+    // the E_frac = 1 signal second: --efrac names it
+    let got = rows(&select(&["s02.csv", "s1.csv"], &["--efrac", "0.2,1"]));
+    assert_eq!(
+        got.iter()
+            .map(|r| (r.1.as_str(), r.2.as_str(), r.3.as_str()))
+            .collect::<Vec<_>>(),
+        [
+            ("1970.0", "2060.0", "68% rule of s1"),
+            ("1970.0", "2060.0", "68% rule")
+        ]
+    );
+    // E_frac known and none is 1: a usage error before anything is read
+    let o = select(&["s02.csv", "s1.csv"], &["--efrac", "0.2,0.5"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no signal of mass 1000 GeV has E_frac = 1"),
+        "{err}"
+    );
+    // a given window still wins, per signal
+    let got = rows(&select(&["s1.csv", "s02.csv"], &["--window", "1990:2100"]));
+    assert!(got
+        .iter()
+        .all(|r| r.1 == "1990.0" && r.2 == "2100.0" && r.3 == "given"));
+}
+
 #[test]
 fn binary_errors_and_exit_codes() {
     let dir = tempfile::tempdir().unwrap();

@@ -27,8 +27,9 @@ Examples:
   # per-event observables of a truth-level sample (anti-kt R = 1.0 jets, tracks pT > 0.5 GeV, |eta| < 2.5)
   quirk-observe observe signal_m1500_efrac1.hepmc -o signal.csv
 
-  # the yield table (paper's Table I) of two signals against a dijet background, 140 fb^-1
-  quirk-observe select --signal sig_efrac1.csv --signal sig_efrac02.csv --mass 1500 \\
+  # the yield table (paper's Table I) of two signals against a dijet background, 140 fb^-1,
+  # both in one signal region: the 68% window of the E_frac = 1 signal (--efrac)
+  quirk-observe select --signal sig_efrac1.csv --signal sig_efrac02.csv --mass 1500 --efrac 1,0.2 \\
       --background dijet.csv --background-xsec 1.2e6 --csv table.csv
 
   # the 68% signal region of one sample, then the same window for another
@@ -200,9 +201,15 @@ struct SelectCmd {
     /// Labels of the signals, in the order of --signal (default: file names)
     #[arg(long, help_heading = "Samples")]
     label: Vec<String>,
-    /// Quirk mass m in GeV for the 68% rule: one for all signals or one per signal
+    /// Quirk mass m in GeV for the 68% rule: one for all signals or one per signal. The signals
+    /// of one mass share one region: the 68% window of the one with E_frac = 1 (--efrac), or
+    /// without --efrac of the first --signal of that mass
     #[arg(long, value_delimiter = ',', help_heading = "Samples")]
     mass: Vec<f64>,
+    /// E_frac of the signals, in the order of --signal (one for all or one per signal): picks
+    /// the E_frac = 1 signal whose 68% window is the region of its mass
+    #[arg(long, value_delimiter = ',', help_heading = "Samples")]
+    efrac: Vec<f64>,
     /// Signal region LO:HI in GeV instead of the 68% rule: one for all or one per signal
     #[arg(long, value_parser = parse_window, help_heading = "Samples")]
     window: Vec<Window>,
@@ -633,6 +640,7 @@ fn specs(
 
 fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
     check_numbers("--mass", &c.mass, Bounds::Positive, "GeV")?;
+    check_numbers("--efrac", &c.efrac, Bounds::Closed(0.0, 1.0), "")?;
     check_numbers("--signal-xsec", &c.signal_xsec, Bounds::Positive, "pb")?;
     check_numbers(
         "--background-xsec",
@@ -660,6 +668,7 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
             sample,
             mass: aligned(&c.mass, k, n, "--mass")?,
             window: aligned(&c.window, k, n, "--window")?,
+            efrac: aligned(&c.efrac, k, n, "--efrac")?,
         });
     }
     let backgrounds = specs(
@@ -669,6 +678,13 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
         "background",
     )?;
     let table = analysis::yield_table(&config, &signals, &backgrounds)?;
+    // The window in full, reusable as --window (the table rounds it to GeV).
+    for col in &table.columns {
+        cli::stderr_line(format_args!(
+            "quirk-observe: {}: signal region {}:{} GeV ({})",
+            col.label, col.window.lo, col.window.hi, col.window_rule
+        ));
+    }
     match c.csv.as_deref() {
         Some("-") => write_text("-", &table.to_csv()),
         Some(path) => {

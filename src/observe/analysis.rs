@@ -82,8 +82,12 @@ pub struct SignalSpec {
     pub sample: SampleSpec,
     /// Quirk mass m in GeV (needed by the 68% rule).
     pub mass: Option<f64>,
-    /// The signal region; `None`: by the 68% rule from this sample.
+    /// The signal region; `None`: by the 68% rule, on the reference signal of this mass
+    /// (see [`yield_table`]).
     pub window: Option<Window>,
+    /// The signal's E_frac when known: the 68% window of a mass is taken from its E_frac = 1
+    /// signal.
+    pub efrac: Option<f64>,
 }
 
 /// Settings of [`yield_table`].
@@ -198,7 +202,77 @@ pub fn signal_window(sample: &SignalSample, mass: f64, fraction: f64) -> Result<
         .map_err(|m| Error::Usage(format!("{}: {m}", sample.totals.label)))
 }
 
+/// The signal region of every signal: its given window, else the 68% window of the
+/// reference signal of its mass, the same for every signal of that mass. physics.md defines
+/// the region of a quirk mass on the E_frac = 1 signal and counts every E_frac in it; a window
+/// per signal gave an E_frac = 0.2 column a region 8 GeV wide and a tenth of its signal. The
+/// reference is the first signal of the mass with E_frac = 1 when E_frac is known, else the
+/// first signal of the mass. Returns (window, how it was found) per signal.
+fn signal_windows(
+    config: &SelectConfig,
+    signals: &[SignalSpec],
+    samples: &[SignalSample],
+) -> Result<Vec<(Window, String)>> {
+    // (mass, reference signal, its window), computed once per mass
+    let mut per_mass: Vec<(f64, usize, Window)> = Vec::new();
+    let mut out = Vec::with_capacity(signals.len());
+    for (k, spec) in signals.iter().enumerate() {
+        let m = match (spec.window, spec.mass) {
+            (Some(w), _) => {
+                out.push((w, "given".to_string()));
+                continue;
+            }
+            (None, Some(m)) => m,
+            (None, None) => {
+                return Err(Error::Usage(format!(
+                "{}: give the quirk mass (--mass) for the 68% rule, or the window (--window LO:HI)",
+                spec.sample.name()
+            )))
+            }
+        };
+        let (r, w) = match per_mass.iter().find(|c| c.0 == m) {
+            Some(&(_, r, w)) => (r, w),
+            None => {
+                let r = reference_signal(signals, k, m)?;
+                let w = signal_window(&samples[r], m, config.window_fraction)?;
+                per_mass.push((m, r, w));
+                (r, w)
+            }
+        };
+        let rule = if r == k {
+            "68% rule".to_string()
+        } else {
+            format!("68% rule of {}", samples[r].totals.label)
+        };
+        out.push((w, rule));
+    }
+    Ok(out)
+}
+
+/// The signal whose 68% window is the region of mass `m` (signal `k` is one of that mass):
+/// the first with E_frac = 1, else the first of the mass when no E_frac is known; an error
+/// when E_frac is known and none is 1 (the region would silently come from another E_frac).
+fn reference_signal(signals: &[SignalSpec], k: usize, m: f64) -> Result<usize> {
+    let of_mass = || {
+        signals
+            .iter()
+            .enumerate()
+            .filter(move |(_, s)| s.window.is_none() && s.mass == Some(m))
+    };
+    if let Some((r, _)) = of_mass().find(|(_, s)| s.efrac == Some(1.0)) {
+        return Ok(r);
+    }
+    if of_mass().any(|(_, s)| s.efrac.is_some()) {
+        return Err(Error::Usage(format!(
+            "no signal of mass {m} GeV has E_frac = 1 (--efrac): the signal region of a mass is the 68% window of its E_frac = 1 signal; add that sample, or give the window (--window LO:HI)"
+        )));
+    }
+    Ok(of_mass().next().map_or(k, |(r, _)| r))
+}
+
 /// The yield table of `signals` against the sum of `backgrounds`.
+///
+/// Signals without a window share one per quirk mass (see [`signal_windows`]).
 pub fn yield_table(
     config: &SelectConfig,
     signals: &[SignalSpec],
@@ -209,26 +283,17 @@ pub fn yield_table(
             "give at least one --signal and one --background".into(),
         ));
     }
-    let mut samples = Vec::with_capacity(signals.len());
-    let mut windows = Vec::with_capacity(signals.len());
-    for spec in signals {
-        let sample = read_signal(&spec.sample, config, true)?;
-        let (window, rule) = match (spec.window, spec.mass) {
-            (Some(w), _) => (w, "given"),
-            (None, Some(m)) => (
-                signal_window(&sample, m, config.window_fraction)?,
-                "68% rule",
-            ),
-            (None, None) => {
-                return Err(Error::Usage(format!(
-                "{}: give the quirk mass (--mass) for the 68% rule, or the window (--window LO:HI)",
-                spec.sample.name()
-            )))
-            }
-        };
-        samples.push(sample);
-        windows.push((window, rule));
+    // A missing E_frac = 1 signal is a usage error, found before any file is read.
+    for (k, s) in signals.iter().enumerate() {
+        if let (None, Some(m)) = (s.window, s.mass) {
+            reference_signal(signals, k, m)?;
+        }
     }
+    let mut samples = Vec::with_capacity(signals.len());
+    for spec in signals {
+        samples.push(read_signal(&spec.sample, config, true)?);
+    }
+    let windows = signal_windows(config, signals, &samples)?;
     let mut combined = vec![TrackCounts::default(); windows.len()];
     let mut background_totals = Vec::new();
     for spec in backgrounds {
@@ -254,12 +319,12 @@ pub fn yield_table(
         .zip(&samples)
         .zip(&windows)
         .zip(&combined)
-        .map(|(((spec, sample), &(window, rule)), bkg)| {
+        .map(|(((spec, sample), (window, rule)), bkg)| {
             yield_column(
                 &ColumnInputs {
                     signal: sample,
                     mass: spec.mass.unwrap_or(f64::NAN),
-                    window,
+                    window: *window,
                     window_rule: rule,
                     background: bkg,
                 },

@@ -366,8 +366,9 @@ pub struct SignalColumn {
     pub mass: f64,
     /// The signal region.
     pub window: Window,
-    /// "68% rule" or "given".
-    pub window_rule: &'static str,
+    /// "given", "68% rule" (of this signal) or "68% rule of LABEL" (of the signal of the
+    /// same mass that defines the region).
+    pub window_rule: String,
     /// Preselection then one stage per N_tracks cut.
     pub stages: Vec<Stage>,
 }
@@ -381,8 +382,8 @@ pub struct ColumnInputs<'a> {
     pub mass: f64,
     /// The window.
     pub window: Window,
-    /// "68% rule" or "given".
-    pub window_rule: &'static str,
+    /// How the window was found, as [`SignalColumn::window_rule`].
+    pub window_rule: &'a str,
     /// Expected background per N_tracks in this window after preselection
     /// (summed over background samples, already scaled to expected events).
     pub background: &'a TrackCounts,
@@ -452,7 +453,7 @@ pub fn yield_column(inputs: &ColumnInputs<'_>, lumi_fb: f64, effs: &[f64]) -> Si
         label: sig.totals.label.clone(),
         mass: inputs.mass,
         window: inputs.window,
-        window_rule: inputs.window_rule,
+        window_rule: inputs.window_rule.to_string(),
         stages,
     }
 }
@@ -527,7 +528,7 @@ impl YieldTable {
         ));
         rows.push((
             "  (window from)".into(),
-            cols.iter().map(|c| c.window_rule.to_string()).collect(),
+            cols.iter().map(|c| c.window_rule.clone()).collect(),
         ));
         let n_stages = cols.iter().map(|c| c.stages.len()).max().unwrap_or(0);
         for k in 0..n_stages {
@@ -650,7 +651,7 @@ impl YieldTable {
                     num(c.mass),
                     num(c.window.lo),
                     num(c.window.hi),
-                    c.window_rule,
+                    csv_field(&c.window_rule),
                     csv_field(&s.name),
                     s.target_eff.map_or("".into(), num),
                     s.ntracks_min.map_or(String::new(), |t| t.to_string()),
