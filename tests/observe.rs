@@ -530,6 +530,68 @@ fn particle_table_reads_events_and_reports_positions() {
     assert!(err.contains("h.csv:1") && err.contains("event"), "{err}");
 }
 
+/// The rows of one event must be contiguous and event numbers increase, as in the Delphes
+/// object table: event 0, 1, then 0 again was read as two events numbered 0 (exit 0).
+#[test]
+fn particle_table_refuses_an_event_number_that_goes_back() {
+    let options = ObserveOptions::default();
+    let mut inputs = EventInputs::new();
+    for (text, line, number, previous) in [
+        (
+            "event,px,py,pz,e\n0,100,0,0,100\n1,-100,0,0,100\n0,50,0,0,50\n",
+            4,
+            0,
+            1,
+        ),
+        (
+            "event,px,py,pz,e\n3,1,0,0,1\n# c\n3,1,0,0,1\n2,1,0,0,1\n",
+            5,
+            2,
+            3,
+        ),
+    ] {
+        let mut r = ParticleTableReader::new(text.as_bytes(), "p.csv").unwrap();
+        let mut err = None;
+        for _ in 0..3 {
+            match r.read_event(&mut inputs, &options) {
+                Ok(Some(_)) => {}
+                Ok(None) => break,
+                Err(e) => {
+                    err = Some(e);
+                    break;
+                }
+            }
+        }
+        let err = err.expect(text);
+        assert_eq!(err.exit_code(), 2);
+        let msg = err.to_string();
+        assert!(
+            msg.contains(&format!("p.csv:{line}"))
+                && msg.contains(&format!("event number {number} after event {previous}"))
+                && msg.contains("contiguous"),
+            "{msg}"
+        );
+    }
+    // and through the binary: exit 2, nothing written
+    let dir = tempfile::tempdir().unwrap();
+    let (input, out) = (dir.path().join("p.csv"), dir.path().join("o.csv"));
+    std::fs::write(
+        &input,
+        "event,px,py,pz,e,pdg_id\n0,100,0,0,100,211\n1,-100,0,0,100,211\n0,50,0,0,50,211\n",
+    )
+    .unwrap();
+    let o = bin()
+        .arg("observe")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("p.csv:4"));
+    assert!(!out.exists());
+}
+
 #[test]
 fn observables_csv_round_trips() {
     let mut o = Observables {

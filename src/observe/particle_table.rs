@@ -2,7 +2,10 @@
 //! columns, one particle per row, the rows of one event consecutive.
 //!
 //! Columns (names case-insensitive, any order, unknown columns ignored):
-//! - `event` (required): rows with the same value in a row form one event;
+//! - `event` (required): rows with the same value in a row form one event; event
+//!   numbers increase from one event to the next, so a number that goes back (the
+//!   rows of an event not contiguous, or two tables concatenated) is an error, as in
+//!   the Delphes object table: it used to be read as a second event of that number;
 //! - `px`, `py`, `pz`, `e` (required): momentum in GeV;
 //! - `pdg_id` (or `pdg`, `id`, optional): with it, visibility and charge follow
 //!   the truth-level rules (PDG table, neutrinos invisible); without it every
@@ -112,6 +115,8 @@ pub struct ParticleTableReader<R> {
     separator: u8,
     fields: Vec<(usize, usize)>,
     events: u64,
+    /// The number of the last event read, for the check that numbers increase.
+    last: Option<i64>,
 }
 
 impl<R: BufRead> ParticleTableReader<R> {
@@ -137,6 +142,7 @@ impl<R: BufRead> ParticleTableReader<R> {
                 separator,
                 fields: Vec::new(),
                 events: 0,
+                last: None,
             });
         }
     }
@@ -211,6 +217,12 @@ impl<R: BufRead> ParticleTableReader<R> {
                 }
                 Some(_) => {}
                 None => {
+                    if let Some(last) = self.last.filter(|&last| number <= last) {
+                        return Err(self.lines.error(format!(
+                            "event number {number} after event {last}: the rows of one event must be contiguous and event numbers must increase"
+                        )));
+                    }
+                    self.last = Some(number);
                     self.events += 1;
                     self.lines.event = self.events;
                     let weight = match self.columns.weight {
