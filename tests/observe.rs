@@ -1837,3 +1837,49 @@ fn binary_chunk_and_join_errors() {
     );
     assert!(!out.exists());
 }
+
+/// `join` of chunks out of order or given twice was accepted silently (event numbers going
+/// down or repeating in the joined file): a first event number not above the last of the
+/// input before is refused, naming the file and row, unless --any-order.
+#[test]
+fn binary_join_refuses_chunks_out_of_order_or_twice() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_sample(&d.join("t.csv"), 6, 3, 4); // events 1..=6
+    let (p1, p2) = (d.join("p1.csv"), d.join("p2.csv"));
+    observe_to(&[path_str(&d.join("t.csv")), "--chunk", "1/2"], &p1);
+    observe_to(&[path_str(&d.join("t.csv")), "--chunk", "2/2"], &p2);
+    let out = d.join("j.csv");
+    let join = |inputs: &[&std::path::PathBuf], extra: &[&str]| {
+        bin()
+            .arg("join")
+            .args(inputs)
+            .args(["-o", path_str(&out)])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = join(&[&p1, &p2], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_file(&out).unwrap();
+    for (inputs, number, previous, file) in [
+        ([&p2, &p1], 1, 6, &p2), // out of order
+        ([&p1, &p1], 1, 3, &p1), // twice
+    ] {
+        let o = join(&inputs, &[]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        let expected = format!(
+            "p1.csv:2 (event 1): event number {number} after event {previous}, the last of {}",
+            path_str(file)
+        );
+        assert!(
+            err.contains(&expected) && err.contains("--any-order"),
+            "{err}"
+        );
+        assert!(!out.exists());
+    }
+    let o = join(&[&p2, &p1], &["--any-order"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 7);
+}

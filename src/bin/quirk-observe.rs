@@ -68,7 +68,8 @@ struct Cli {
 enum Command {
     /// Per-event observables as CSV, one row per event (m_jj, y*, jets, N_tracks, track shapes)
     Observe(ObserveCmd),
-    /// Join observables CSVs (e.g. the chunks of `observe --chunk`) into one, in order
+    /// Join observables CSVs (e.g. the chunks of `observe --chunk`) into one, in order; an
+    /// input whose first event number is not above the last of the input before is refused
     Join(JoinCmd),
     /// Anti-kt jets and their constituents per event as JSON lines (for cross-checks)
     Jets(JetsCmd),
@@ -172,6 +173,10 @@ struct JoinCmd {
     /// Output CSV (`-`: standard output; `.gz`: compressed)
     #[arg(short, long, default_value = "-")]
     output: String,
+    /// Accept an input whose first event number is not above the last one of the input
+    /// before (a run whose event files number their events independently)
+    #[arg(long)]
+    any_order: bool,
 }
 
 #[derive(Args)]
@@ -490,18 +495,42 @@ fn observe(c: ObserveCmd) -> Result<()> {
 /// Concatenate observables CSVs: one header, the rows of every input in order,
 /// each row checked and written back in the canonical form (for files written
 /// by `observe` the bytes are unchanged, so joining chunks gives the single run).
+///
+/// Chunks given out of order or twice (`join p2.csv p1.csv`, `join p1.csv p1.csv`, a shell
+/// glob that sorts part_10 before part_2) were joined silently. The event numbers are those
+/// of the event files, so inside one file they may go down (several inputs, each numbered
+/// from 0) and are taken as they are; but where one input ends and the next begins, a first
+/// event number not above the last one is refused unless `any_order` says the run's own
+/// numbering restarts there.
 fn join(c: JoinCmd) -> Result<()> {
     let mut writer = ObservablesWriter::new(Output::create(&c.output, false)?, &c.output);
     let mut row = Observables::default();
     let mut total = 0u64;
     let mut per_file = Vec::with_capacity(c.inputs.len());
+    // (event number, file) of the last row of the inputs so far that have an event column
+    let mut last: Option<(i64, &str)> = None;
     for path in &c.inputs {
         let input = quirk_merge::io::input::open(path)?;
         let mut reader = ObservablesReader::new(input.reader, path)?;
+        let numbered = reader.has_event_column();
+        if !numbered {
+            last = None;
+        }
         let mut rows = 0u64;
         while reader.read(&mut row)? {
+            if let (0, Some((previous, file)), false) = (rows, last, c.any_order) {
+                if row.event <= previous {
+                    return Err(reader.error(format!(
+                        "event number {} after event {previous}, the last of {file}: join takes the chunks of one run in order (1/N .. N/N), each once; if the run's own event numbers restart here, give --any-order",
+                        row.event
+                    )));
+                }
+            }
             writer.write(&row)?;
             rows += 1;
+            if numbered {
+                last = Some((row.event, path.as_str()));
+            }
         }
         per_file.push(rows);
         total += rows;

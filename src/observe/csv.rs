@@ -193,6 +193,11 @@ impl<R: BufRead> ObservablesReader<R> {
         })
     }
 
+    /// True when the file has an `event` column (without it rows are numbered 1, 2, ...).
+    pub fn has_event_column(&self) -> bool {
+        self.index[0].is_some()
+    }
+
     /// A bad-input error (exit 2) about the row last read, naming the file, its line and the
     /// row number (as `event N`).
     pub fn error(&self, message: impl Into<String>) -> Error {
