@@ -27,8 +27,9 @@ Examples:
   # per-event observables of a truth-level sample (anti-kt R = 1.0 jets, tracks pT > 0.5 GeV, |eta| < 2.5)
   quirk-observe observe signal_m1500_efrac1.hepmc -o signal.csv
 
-  # the yield table (paper's Table I) of two signals against a dijet background, 140 fb^-1
-  quirk-observe select --signal sig_efrac1.csv --signal sig_efrac02.csv --mass 1500 \\
+  # the yield table (paper's Table I) of two signals against a dijet background, 140 fb^-1,
+  # both in one signal region: the 68% window of the E_frac = 1 signal (--efrac)
+  quirk-observe select --signal sig_efrac1.csv --signal sig_efrac02.csv --mass 1500 --efrac 1,0.2 \\
       --background dijet.csv --background-xsec 1.2e6 --csv table.csv
 
   # the 68% signal region of one sample, then the same window for another
@@ -67,7 +68,8 @@ struct Cli {
 enum Command {
     /// Per-event observables as CSV, one row per event (m_jj, y*, jets, N_tracks, track shapes)
     Observe(ObserveCmd),
-    /// Join observables CSVs (e.g. the chunks of `observe --chunk`) into one, in order
+    /// Join observables CSVs (e.g. the chunks of `observe --chunk`) into one, in order; an
+    /// input whose first event number is not above the last of the input before is refused
     Join(JoinCmd),
     /// Anti-kt jets and their constituents per event as JSON lines (for cross-checks)
     Jets(JetsCmd),
@@ -171,6 +173,10 @@ struct JoinCmd {
     /// Output CSV (`-`: standard output; `.gz`: compressed)
     #[arg(short, long, default_value = "-")]
     output: String,
+    /// Accept an input whose first event number is not above the last one of the input
+    /// before (a run whose event files number their events independently)
+    #[arg(long)]
+    any_order: bool,
 }
 
 #[derive(Args)]
@@ -200,9 +206,15 @@ struct SelectCmd {
     /// Labels of the signals, in the order of --signal (default: file names)
     #[arg(long, help_heading = "Samples")]
     label: Vec<String>,
-    /// Quirk mass m in GeV for the 68% rule: one for all signals or one per signal
+    /// Quirk mass m in GeV for the 68% rule: one for all signals or one per signal. The signals
+    /// of one mass share one region: the 68% window of the one with E_frac = 1 (--efrac), or
+    /// without --efrac of the first --signal of that mass
     #[arg(long, value_delimiter = ',', help_heading = "Samples")]
     mass: Vec<f64>,
+    /// E_frac of the signals, in the order of --signal (one for all or one per signal): picks
+    /// the E_frac = 1 signal whose 68% window is the region of its mass
+    #[arg(long, value_delimiter = ',', help_heading = "Samples")]
+    efrac: Vec<f64>,
     /// Signal region LO:HI in GeV instead of the 68% rule: one for all or one per signal
     #[arg(long, value_parser = parse_window, help_heading = "Samples")]
     window: Vec<Window>,
@@ -483,18 +495,42 @@ fn observe(c: ObserveCmd) -> Result<()> {
 /// Concatenate observables CSVs: one header, the rows of every input in order,
 /// each row checked and written back in the canonical form (for files written
 /// by `observe` the bytes are unchanged, so joining chunks gives the single run).
+///
+/// Chunks given out of order or twice (`join p2.csv p1.csv`, `join p1.csv p1.csv`, a shell
+/// glob that sorts part_10 before part_2) were joined silently. The event numbers are those
+/// of the event files, so inside one file they may go down (several inputs, each numbered
+/// from 0) and are taken as they are; but where one input ends and the next begins, a first
+/// event number not above the last one is refused unless `any_order` says the run's own
+/// numbering restarts there.
 fn join(c: JoinCmd) -> Result<()> {
     let mut writer = ObservablesWriter::new(Output::create(&c.output, false)?, &c.output);
     let mut row = Observables::default();
     let mut total = 0u64;
     let mut per_file = Vec::with_capacity(c.inputs.len());
+    // (event number, file) of the last row of the inputs so far that have an event column
+    let mut last: Option<(i64, &str)> = None;
     for path in &c.inputs {
         let input = quirk_merge::io::input::open(path)?;
         let mut reader = ObservablesReader::new(input.reader, path)?;
+        let numbered = reader.has_event_column();
+        if !numbered {
+            last = None;
+        }
         let mut rows = 0u64;
         while reader.read(&mut row)? {
+            if let (0, Some((previous, file)), false) = (rows, last, c.any_order) {
+                if row.event <= previous {
+                    return Err(reader.error(format!(
+                        "event number {} after event {previous}, the last of {file}: join takes the chunks of one run in order (1/N .. N/N), each once; if the run's own event numbers restart here, give --any-order",
+                        row.event
+                    )));
+                }
+            }
             writer.write(&row)?;
             rows += 1;
+            if numbered {
+                last = Some((row.event, path.as_str()));
+            }
         }
         per_file.push(rows);
         total += rows;
@@ -633,6 +669,7 @@ fn specs(
 
 fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
     check_numbers("--mass", &c.mass, Bounds::Positive, "GeV")?;
+    check_numbers("--efrac", &c.efrac, Bounds::Closed(0.0, 1.0), "")?;
     check_numbers("--signal-xsec", &c.signal_xsec, Bounds::Positive, "pb")?;
     check_numbers(
         "--background-xsec",
@@ -660,6 +697,7 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
             sample,
             mass: aligned(&c.mass, k, n, "--mass")?,
             window: aligned(&c.window, k, n, "--window")?,
+            efrac: aligned(&c.efrac, k, n, "--efrac")?,
         });
     }
     let backgrounds = specs(
@@ -669,6 +707,13 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
         "background",
     )?;
     let table = analysis::yield_table(&config, &signals, &backgrounds)?;
+    // The window in full, reusable as --window (the table rounds it to GeV).
+    for col in &table.columns {
+        cli::stderr_line(format_args!(
+            "quirk-observe: {}: signal region {}:{} GeV ({})",
+            col.label, col.window.lo, col.window.hi, col.window_rule
+        ));
+    }
     match c.csv.as_deref() {
         Some("-") => write_text("-", &table.to_csv()),
         Some(path) => {
