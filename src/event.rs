@@ -462,6 +462,66 @@ impl Event {
         self.weights.first().copied().unwrap_or(1.0)
     }
 
+    /// Convert the event in place to GeV and mm, the units the merge computes
+    /// in (its pion temperature and masses are GeV): in an MeV event, momenta
+    /// and generated masses are divided by 1000; in a cm event, vertex
+    /// positions and the event position are multiplied by 10. The units then
+    /// say GeV and mm, so writers label the numbers correctly. What HepMC's
+    /// own unit conversion (`use_units` / `set_units`) leaves alone is left
+    /// alone here too: event and PDF scales, attributes kept verbatim, and LHE
+    /// lifetimes (VTIMUP, in mm in every format). A GeV, mm event is not
+    /// touched. A position too large to be written in mm is an error naming
+    /// its vertex, rather than an infinity in the output.
+    pub fn to_gev_mm(&mut self) -> Result<(), String> {
+        if self.momentum_unit == MomentumUnit::MeV {
+            // division, not `* 1e-3`: 1e-3 is not exact, 1000 is
+            let gev = |v: &mut FourVector| {
+                v.px /= 1000.0;
+                v.py /= 1000.0;
+                v.pz /= 1000.0;
+                v.e /= 1000.0;
+            };
+            for p in self.particles.iter_mut() {
+                gev(&mut p.momentum);
+                p.mass /= 1000.0;
+            }
+            self.momentum_unit = MomentumUnit::GeV;
+        }
+        if self.length_unit == LengthUnit::Cm {
+            let mm = |x: &FourVector| {
+                let y = *x * 10.0;
+                let overflows = |a: f64, b: f64| a.is_finite() && !b.is_finite();
+                let any = overflows(x.px, y.px)
+                    || overflows(x.py, y.py)
+                    || overflows(x.pz, y.pz)
+                    || overflows(x.e, y.e);
+                (!any).then_some(y)
+            };
+            for (k, v) in self.vertices.iter_mut().enumerate() {
+                v.position = mm(&v.position).ok_or_else(|| {
+                    format!(
+                        "vertex {}: the position ({}, {}, {}, {}) cm is too large to convert to mm",
+                        k + 1,
+                        v.position.px,
+                        v.position.py,
+                        v.position.pz,
+                        v.position.e
+                    )
+                })?;
+            }
+            if let Some(x) = self.position {
+                self.position = Some(mm(&x).ok_or_else(|| {
+                    format!(
+                        "the event position ({}, {}, {}, {}) cm is too large to convert to mm",
+                        x.px, x.py, x.pz, x.e
+                    )
+                })?);
+            }
+            self.length_unit = LengthUnit::Mm;
+        }
+        Ok(())
+    }
+
     /// Check that every link points into the arenas and that the particle and
     /// vertex sides of each link agree. Readers call this before handing out an event.
     pub fn check_links(&self) -> Result<(), String> {
@@ -639,6 +699,48 @@ mod tests {
         });
         e.scale = Some(91.0);
         e
+    }
+
+    /// MeV momenta and masses become GeV, cm positions mm, and the units say
+    /// so; scales and lifetimes (not in those units) are kept; a GeV, mm event
+    /// is not touched; an overflow is an error naming the vertex.
+    #[test]
+    fn to_gev_mm_converts_momenta_masses_and_positions() {
+        let mut e = event(2, 1);
+        e.particles[1].lifetime = 0.5;
+        e.vertices[0].position = FourVector::new(1.0, -2.0, 3.0, 4.0);
+        e.position = Some(FourVector::new(0.5, 0.0, 0.0, 1.0));
+        let gev_mm = e.clone();
+        e.to_gev_mm().unwrap();
+        assert_eq!(format!("{e:?}"), format!("{gev_mm:?}"));
+
+        e.momentum_unit = MomentumUnit::MeV;
+        e.length_unit = LengthUnit::Cm;
+        e.to_gev_mm().unwrap();
+        assert_eq!(
+            (e.momentum_unit, e.length_unit),
+            (MomentumUnit::GeV, LengthUnit::Mm)
+        );
+        assert_eq!(
+            e.particles[1].momentum,
+            FourVector::new(0.001, 0.0, 0.001, 0.002)
+        );
+        assert_eq!(e.particles[1].mass, 0.14 / 1000.0);
+        assert_eq!(e.particles[1].lifetime, 0.5);
+        assert_eq!(
+            e.vertices[0].position,
+            FourVector::new(10.0, -20.0, 30.0, 40.0)
+        );
+        assert_eq!(e.position, Some(FourVector::new(5.0, 0.0, 0.0, 10.0)));
+        assert_eq!(e.scale, Some(91.0));
+
+        e.length_unit = LengthUnit::Cm;
+        e.vertices[0].position.pz = f64::MAX;
+        let err = e.to_gev_mm().unwrap_err();
+        assert!(
+            err.starts_with("vertex 1: the position") && err.contains("too large"),
+            "{err}"
+        );
     }
 
     /// `clone_from` gives what `clone` gives, into the arenas already there.
