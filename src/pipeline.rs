@@ -131,7 +131,29 @@ impl JetsSource {
             }
             self.position += 1;
             let is_target = self.position - 1 == target;
-            if self.count.is_none() {
+            let caching = self.count.is_none() && self.cache.is_some();
+            if !(is_target || caching) {
+                continue;
+            }
+            // the merge works in GeV and mm: converted here, once per event
+            // read (cached events are kept converted)
+            if let Err(message) = ev.to_gev_mm() {
+                if is_target {
+                    return Err(Error::Event {
+                        context: format!(
+                            "{} (event {}, number {})",
+                            self.path, self.position, ev.number
+                        ),
+                        message,
+                    });
+                }
+                // not used yet, perhaps never (it may belong to another
+                // chunk): not cached either, so that it is an error only when
+                // used, as when the file is read again
+                self.cache = None;
+                continue;
+            }
+            if caching {
                 if let Some(cache) = self.cache.as_mut() {
                     self.cached_particles += ev.particles.len();
                     if self.cached_particles > self.cache_limit {
@@ -197,6 +219,18 @@ fn strict_check(job: &MergeJob, context: &str, report: &crate::merge::EventRepor
         });
     }
     Ok(())
+}
+
+/// Convert production event `ev` to GeV and mm, the units the merge
+/// computes in; the merged event, a copy of it, is then written in GeV and mm
+/// too. Done where the event is merged (on a worker with `--threads`), so an
+/// event that cannot be converted fails, or is skipped with `--skip-bad`, as
+/// one that cannot be merged.
+fn to_gev_mm(ev: &mut Event, context: &str) -> Result<()> {
+    ev.to_gev_mm().map_err(|message| Error::Event {
+        context: context.to_string(),
+        message,
+    })
 }
 
 fn event_context(job: &MergeJob, index: u64, number: i64) -> String {
@@ -284,7 +318,9 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
             Some(j) => Some(j.event_for(i)?),
             None => None,
         };
-        match merger.merge_event(i, &prod, jets_event.as_deref(), &mut out, &context) {
+        let merged = to_gev_mm(&mut prod, &context)
+            .and_then(|()| merger.merge_event(i, &prod, jets_event.as_deref(), &mut out, &context));
+        match merged {
             Ok(report) => {
                 strict_check(job, &context, &report)?;
                 if !announced && job.verbose {
@@ -397,6 +433,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let mut announced = false;
     let process = |merger: &mut Merger, item: &mut ordered::Item, out: &mut Event| {
         let context = event_context(job, item.index, item.event.number);
+        to_gev_mm(&mut item.event, &context)?;
         merger
             .merge_event(item.index, &item.event, item.jets.as_deref(), out, &context)
             .map(|r| (r, context))

@@ -7,6 +7,7 @@ use quirk_merge::merge::{
     find_quirk_pair, find_scalar, vertex_violation, MergeConfig, Merger, INVISIBLE_PID,
 };
 use quirk_merge::pdg;
+use quirk_merge::pipeline::{run_merge, MergeJob};
 use quirk_merge::radiation::{Pi0Mode, RadiationConfig};
 
 /// g g -> q' q'bar (id 8, m = 1000) with a boost along z and some pT.
@@ -316,4 +317,261 @@ fn merged_output_obeys_the_delphes_rules() {
     assert!(r.read_event(&mut back).unwrap());
     assert_eq!(back.particles.len(), out.particles.len());
     assert_eq!(back.vertices.len(), out.vertices.len());
+}
+
+/// `ev` (in GeV and mm) written in MeV and/or cm: the numbers scaled and the
+/// units set, as a generator writing in those units would.
+fn in_units(ev: &Event, mev: bool, cm: bool) -> Event {
+    use quirk_merge::event::{LengthUnit, MomentumUnit};
+    let mut e = ev.clone();
+    if mev {
+        for p in e.particles.iter_mut() {
+            p.momentum = p.momentum * 1000.0;
+            p.mass *= 1000.0;
+        }
+        e.momentum_unit = MomentumUnit::MeV;
+    }
+    if cm {
+        for v in e.vertices.iter_mut() {
+            v.position = v.position * 0.1;
+        }
+        e.length_unit = LengthUnit::Cm;
+    }
+    e
+}
+
+fn write_events(path: &std::path::Path, format: quirk_merge::io::Format, events: &[Event]) {
+    let run = quirk_merge::RunInfo::default();
+    let mut w =
+        quirk_merge::io::create_writer(path.to_str().unwrap(), format, Default::default()).unwrap();
+    for e in events {
+        w.write_event(e, &run).unwrap();
+    }
+    w.finish(&run).unwrap();
+}
+
+fn read_events(path: &std::path::Path) -> Vec<Event> {
+    let mut r = quirk_merge::io::open_reader(path.to_str().unwrap()).unwrap();
+    let mut out = Vec::new();
+    let mut e = Event::new();
+    while r.read_event(&mut e).unwrap() {
+        out.push(std::mem::take(&mut e));
+    }
+    out
+}
+
+fn merge_job(production: &str, jets: Option<&str>, output: &str, threads: usize) -> MergeJob {
+    MergeJob {
+        production: production.into(),
+        jets: jets.map(Into::into),
+        recycle_jets: false,
+        jets_cache_particles: quirk_merge::pipeline::JETS_CACHE_PARTICLES,
+        output: output.into(),
+        format: quirk_merge::io::Format::HepMC2,
+        write: Default::default(),
+        config: config(0.5),
+        skip: 0,
+        max_events: None,
+        chunk: None,
+        skip_bad: false,
+        strict: false,
+        progress: false,
+        verbose: false,
+        threads,
+    }
+}
+
+/// `a` and `b` agree within 1e-9, relative (absolute below 1).
+fn close(a: FourVector, b: FourVector) -> bool {
+    [(a.px, b.px), (a.py, b.py), (a.pz, b.pz), (a.e, b.e)]
+        .iter()
+        .all(|&(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0))
+}
+
+/// Production and jets files in MeV or cm are converted to GeV and mm where
+/// quirk-merge reads them: the merge (pions, scalar, invisible particle,
+/// vertex positions) is that of the same events in GeV and mm, on one thread
+/// and on two, and the output says GEV MM.
+#[test]
+fn inputs_in_mev_and_cm_merge_as_in_gev_and_mm() {
+    use quirk_merge::event::{LengthUnit, MomentumUnit};
+    use quirk_merge::io::Format;
+    let dir = tempfile::tempdir().unwrap();
+    let place = |mut e: Event, at: [f64; 4]| {
+        for (k, v) in e.vertices.iter_mut().enumerate() {
+            let s = 1.0 + k as f64;
+            v.position = FourVector::new(at[0] * s, at[1] * s, at[2] * s, at[3] * s);
+        }
+        e
+    };
+    let prod: Vec<Event> = (0..3)
+        .map(|i| {
+            let p = production(
+                1000.0,
+                [120.0 + 10.0 * i as f64, -40.0, 800.0 - 50.0 * i as f64],
+            );
+            place(p, [0.1, -0.2, 3.0, 4.0])
+        })
+        .collect();
+    let jets: Vec<Event> = (0..3)
+        .map(|i| place(jets_event(2000.0 + i as f64), [1.0, 2.0, -3.0, 5.0]))
+        .collect();
+    let files = |name: &str, events: &[Event], mev: bool, cm: bool, format: Format| {
+        let path = dir.path().join(name);
+        let scaled: Vec<Event> = events.iter().map(|e| in_units(e, mev, cm)).collect();
+        write_events(&path, format, &scaled);
+        path.to_str().unwrap().to_string()
+    };
+    let prod_ref = files("prod.hepmc2", &prod, false, false, Format::HepMC2);
+    let prod_mev_cm = files("prod_mev_cm.hepmc2", &prod, true, true, Format::HepMC2);
+    let prod_mev = files("prod_mev.hepmc3", &prod, true, false, Format::HepMC3);
+    let jets_ref = files("jets.hepmc2", &jets, false, false, Format::HepMC2);
+    let jets_mev = files("jets_mev.hepmc2", &jets, true, false, Format::HepMC2);
+    let jets_cm = files("jets_cm.hepmc3", &jets, false, true, Format::HepMC3);
+    let jets_mev_cm = files("jets_mev_cm.hepmc2", &jets, true, true, Format::HepMC2);
+    let run = |name: &str, prod: &str, jets: Option<&str>, threads: usize| {
+        let out = dir.path().join(name);
+        run_merge(&merge_job(prod, jets, out.to_str().unwrap(), threads)).unwrap();
+        out
+    };
+    for jets_ref in [None, Some(jets_ref.as_str())] {
+        let reference = read_events(&run("ref.hepmc2", &prod_ref, jets_ref, 1));
+        assert_eq!(reference.len(), 3);
+        let mut cases = vec![
+            ("prod MeV cm", prod_mev_cm.as_str(), jets_ref),
+            ("prod MeV (HepMC3)", prod_mev.as_str(), jets_ref),
+        ];
+        if jets_ref.is_some() {
+            cases.extend([
+                ("jets MeV", prod_ref.as_str(), Some(jets_mev.as_str())),
+                (
+                    "jets cm (HepMC3)",
+                    prod_ref.as_str(),
+                    Some(jets_cm.as_str()),
+                ),
+                (
+                    "both MeV cm",
+                    prod_mev_cm.as_str(),
+                    Some(jets_mev_cm.as_str()),
+                ),
+            ]);
+        }
+        for (what, prod, jets) in cases {
+            for threads in [1, 2] {
+                let out = run("out.hepmc2", prod, jets, threads);
+                let merged = read_events(&out);
+                assert_eq!(merged.len(), reference.len(), "{what}");
+                for (k, (a, b)) in merged.iter().zip(&reference).enumerate() {
+                    let at = format!("{what}, {threads} threads, event {}", k + 1);
+                    assert_eq!(a.particles.len(), b.particles.len(), "{at}: particles");
+                    assert_eq!(a.vertices.len(), b.vertices.len(), "{at}: vertices");
+                    for (i, (p, q)) in a.particles.iter().zip(&b.particles).enumerate() {
+                        assert_eq!(p.pdg_id, q.pdg_id, "{at}, particle {}", i + 1);
+                        let m = |x: f64| FourVector::new(x, 0.0, 0.0, 0.0);
+                        assert!(
+                            close(p.momentum, q.momentum) && close(m(p.mass), m(q.mass)),
+                            "{at}, particle {} (id {}): {:?} m {} against {:?} m {}",
+                            i + 1,
+                            p.pdg_id,
+                            p.momentum,
+                            p.mass,
+                            q.momentum,
+                            q.mass
+                        );
+                    }
+                    for (i, (v, w)) in a.vertices.iter().zip(&b.vertices).enumerate() {
+                        assert!(
+                            close(v.position, w.position),
+                            "{at}, vertex {}: {:?} against {:?}",
+                            i + 1,
+                            v.position,
+                            w.position
+                        );
+                    }
+                    assert_eq!(
+                        (a.momentum_unit, a.length_unit),
+                        (MomentumUnit::GeV, LengthUnit::Mm),
+                        "{at}"
+                    );
+                }
+                let text = std::fs::read_to_string(&out).unwrap();
+                let u_lines: Vec<&str> = text.lines().filter(|l| l.starts_with("U ")).collect();
+                assert_eq!(u_lines, ["U GEV MM"; 3], "{what}, {threads} threads");
+            }
+        }
+    }
+}
+
+/// A cm position that does not fit in mm (an f64 overflow) is an error naming
+/// the file, the event and the vertex, not an infinity in the output.
+#[test]
+fn a_cm_position_too_large_for_mm_is_an_error_naming_the_event() {
+    use quirk_merge::io::Format;
+    let dir = tempfile::tempdir().unwrap();
+    let mut prod = in_units(&production(1000.0, [120.0, -40.0, 800.0]), false, true);
+    prod.vertices[0].position = FourVector::new(0.0, 0.0, 1e308, 0.0);
+    let path = dir.path().join("prod_cm.hepmc2");
+    write_events(&path, Format::HepMC2, &[prod]);
+    let out = dir.path().join("out.hepmc2");
+    for threads in [1, 2] {
+        let job = merge_job(path.to_str().unwrap(), None, out.to_str().unwrap(), threads);
+        let e = run_merge(&job).unwrap_err().to_string();
+        assert!(
+            e.contains("prod_cm.hepmc2 (event 1, number 0)")
+                && e.contains("vertex 1")
+                && e.contains("too large to convert to mm"),
+            "{threads} threads: {e}"
+        );
+    }
+}
+
+/// Recycled jets events are converted once, when read, whether they are then
+/// kept in memory or read again: a one-event jets file in MeV and cm gives
+/// every production event the jets of its GeV, mm version.
+#[test]
+fn recycled_jets_in_mev_and_cm_are_converted_cached_or_read_again() {
+    use quirk_merge::io::Format;
+    let dir = tempfile::tempdir().unwrap();
+    let prod: Vec<Event> = (0..3)
+        .map(|i| production(1000.0, [120.0, -40.0 + 20.0 * i as f64, 800.0]))
+        .collect();
+    let mut jets = jets_event(2000.0);
+    jets.vertices[0].position = FourVector::new(1.0, 2.0, -3.0, 5.0);
+    let prod_path = dir.path().join("prod.hepmc2");
+    write_events(&prod_path, Format::HepMC2, &prod);
+    let jets_ref = dir.path().join("jets.hepmc2");
+    write_events(&jets_ref, Format::HepMC2, std::slice::from_ref(&jets));
+    let jets_mev_cm = dir.path().join("jets_mev_cm.hepmc2");
+    write_events(&jets_mev_cm, Format::HepMC2, &[in_units(&jets, true, true)]);
+    let run = |name: &str, jets: &std::path::Path, cache: usize| {
+        let out = dir.path().join(name);
+        let mut job = merge_job(
+            prod_path.to_str().unwrap(),
+            Some(jets.to_str().unwrap()),
+            out.to_str().unwrap(),
+            1,
+        );
+        job.recycle_jets = true;
+        job.jets_cache_particles = cache;
+        run_merge(&job).unwrap();
+        read_events(&out)
+    };
+    let reference = run("ref.hepmc2", &jets_ref, 1_000_000);
+    for cache in [1_000_000, 0] {
+        let merged = run("out.hepmc2", &jets_mev_cm, cache);
+        assert_eq!(merged.len(), reference.len());
+        for (k, (a, b)) in merged.iter().zip(&reference).enumerate() {
+            assert_eq!(a.particles.len(), b.particles.len(), "cache {cache}");
+            let same = a
+                .particles
+                .iter()
+                .zip(&b.particles)
+                .all(|(p, q)| close(p.momentum, q.momentum))
+                && a.vertices
+                    .iter()
+                    .zip(&b.vertices)
+                    .all(|(v, w)| close(v.position, w.position));
+            assert!(same, "cache {cache}, event {}", k + 1);
+        }
+    }
 }
