@@ -148,7 +148,29 @@ impl JetsSource {
             }
             self.position += 1;
             let is_target = self.position - 1 == target;
-            if self.count.is_none() {
+            let caching = self.count.is_none() && self.cache.is_some();
+            if !(is_target || caching) {
+                continue;
+            }
+            // the merge works in GeV and mm: converted here, once per event
+            // read (cached events are kept converted)
+            if let Err(message) = ev.to_gev_mm() {
+                if is_target {
+                    return Err(Error::Event {
+                        context: format!(
+                            "{} (event {}, number {})",
+                            self.path, self.position, ev.number
+                        ),
+                        message,
+                    });
+                }
+                // not used yet, perhaps never (it may belong to another
+                // chunk): not cached either, so that it is an error only when
+                // used, as when the file is read again
+                self.cache = None;
+                continue;
+            }
+            if caching {
                 if let Some(cache) = self.cache.as_mut() {
                     self.cached_particles += ev.particles.len();
                     if self.cached_particles > self.cache_limit {
@@ -227,6 +249,18 @@ fn strict_check(job: &MergeJob, context: &str, report: &crate::merge::EventRepor
 fn named_jets<'a>(job: &'a MergeJob, jets: &'a Option<(Arc<Event>, u64)>) -> Option<JetsEvent<'a>> {
     jets.as_ref().map(|(event, position)| {
         JetsEvent::new(event, job.jets.as_deref().unwrap_or("-"), *position)
+    })
+}
+
+/// Convert production event `ev` to GeV and mm, the units the merge
+/// computes in; the merged event, a copy of it, is then written in GeV and mm
+/// too. Done where the event is merged (on a worker with `--threads`), so an
+/// event that cannot be converted fails, or is skipped with `--skip-bad`, as
+/// one that cannot be merged.
+fn to_gev_mm(ev: &mut Event, context: &str) -> Result<()> {
+    ev.to_gev_mm().map_err(|message| Error::Event {
+        context: context.to_string(),
+        message,
     })
 }
 
@@ -315,7 +349,10 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
             Some(j) => Some(j.event_with_position(i)?),
             None => None,
         };
-        match merger.merge_event(i, &prod, named_jets(job, &jets_event), &mut out, &context) {
+        let merged = to_gev_mm(&mut prod, &context).and_then(|()| {
+            merger.merge_event(i, &prod, named_jets(job, &jets_event), &mut out, &context)
+        });
+        match merged {
             Ok(report) => {
                 strict_check(job, &context, &report)?;
                 if !announced && job.verbose {
@@ -428,6 +465,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let mut announced = false;
     let process = |merger: &mut Merger, item: &mut ordered::Item, out: &mut Event| {
         let context = event_context(job, item.index, item.event.number);
+        to_gev_mm(&mut item.event, &context)?;
         merger
             .merge_event(
                 item.index,
