@@ -272,7 +272,8 @@ fn reference_signal(signals: &[SignalSpec], k: usize, m: f64) -> Result<usize> {
 
 /// The yield table of `signals` against the sum of `backgrounds`.
 ///
-/// Signals without a window share one per quirk mass (see [`signal_windows`]).
+/// Signals without a window share one per quirk mass (`signal_windows`: from the signal with
+/// E_frac = 1, else the first of that mass).
 pub fn yield_table(
     config: &SelectConfig,
     signals: &[SignalSpec],
