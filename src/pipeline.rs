@@ -157,10 +157,7 @@ impl JetsSource {
             if let Err(message) = ev.to_gev_mm() {
                 if is_target {
                     return Err(Error::Event {
-                        context: format!(
-                            "{} (event {}, number {})",
-                            self.path, self.position, ev.number
-                        ),
+                        context: event_at(&self.path, self.position, ev.number),
                         message,
                     });
                 }
@@ -264,13 +261,13 @@ fn to_gev_mm(ev: &mut Event, context: &str) -> Result<()> {
     })
 }
 
+/// How messages name an event: its file, its position there (from 1) and its number.
+fn event_at(path: &str, position: u64, number: i64) -> String {
+    format!("{path} (event {position}, number {number})")
+}
+
 fn event_context(job: &MergeJob, index: u64, number: i64) -> String {
-    format!(
-        "{} (event {}, number {})",
-        job.production,
-        index + 1,
-        number
-    )
+    event_at(&job.production, index + 1, number)
 }
 
 /// What both runs start from: the range of production positions (`--skip`,
@@ -339,12 +336,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
             continue;
         }
         stats.events_in += 1;
-        let context = format!(
-            "{} (event {}, number {})",
-            job.production,
-            i + 1,
-            prod.number
-        );
+        let context = event_context(job, i, prod.number);
         let jets_event = match jets.as_mut() {
             Some(j) => Some(j.event_with_position(i)?),
             None => None,
