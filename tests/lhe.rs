@@ -670,6 +670,110 @@ fn non_lhe_events_are_written_as_partons() {
         .starts_with("<LesHouchesEvents version=\"3.0\">\n<header>\n<!-- written by quirk-merge"));
 }
 
+/// Pythia 8's `#pdf id1 id2 x1 x2 Q xf1 xf2` line after the particles gives the event's PDF
+/// info (set ids from PDFSUP), which HepMC2 (`F`) and HepMC3 (`GenPdfInfo`) output carry and
+/// HepMC -> LHE writes back as a `#pdf` line; other lines after `#pdf` are only kept verbatim.
+#[test]
+fn pythia_pdf_lines_give_pdf_info_through_hepmc_and_back() {
+    use quirk_merge::event::PdfInfo;
+    let particles = " 2 9999 1 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 2 -1 0 0 502 501 0 0 -100 100 0 0 9\n";
+    let odd = [
+        "#pdf 21 2 0.1 0.2 91.0",                      // fields missing
+        "#pdf 21 2 0.1 0.2 91.0 0.5 0.6 247000 21100", // more than Pythia's seven
+        "#pdf g u 0.1 0.2 91.0 0.5 0.6",               // not numbers
+        "#pdf 21.5 2 0.1 0.2 91.0 0.5 0.6",            // a parton id that is no integer
+        "#pdfset NNPDF31",                             // another tag
+    ];
+    let mut events = format!(
+        "<event>\n{particles}#pdf    21    2  1.272034e-02  8.879333e-02  8.522810e+01  2.432535e-01  5.120440e-02\n\
+         <rwgt>\n<wgt id='up'> 2.0 </wgt>\n</rwgt>\n</event>\n"
+    );
+    for line in odd {
+        events.push_str(&format!("<event>\n{particles}{line}\n</event>\n"));
+    }
+    // only the first #pdf line counts, as in Pythia's reader
+    events.push_str(&format!(
+        "<event>\n{particles}#pdf 1 2 0.1 0.2 91.0\n#pdf 21 2 0.1 0.2 91.0 0.5 0.6\n</event>\n"
+    ));
+    let text = format!(
+        "<LesHouchesEvents version=\"3.0\">\n<init>\n 2212 2212 6500 6500 0 0 247000 21100 3 1\n 1 0.1 1 9999\n</init>\n{events}</LesHouchesEvents>\n"
+    );
+    let (run, lhe) = read_bytes(text.as_bytes(), "pythia.lhe").unwrap();
+    let want = PdfInfo {
+        parton_id: [21, 2],
+        x: [1.272034e-02, 8.879333e-02],
+        scale: 8.522810e+01,
+        xf: [2.432535e-01, 5.120440e-02],
+        pdf_id: Some([247000, 21100]),
+    };
+    assert_eq!(lhe[0].pdf.as_ref(), Some(&want));
+    for (e, line) in lhe[1..].iter().zip(odd) {
+        assert_eq!(e.pdf, None, "{line}");
+        assert_eq!(e.lhe.as_ref().unwrap().trailer, [line], "kept verbatim");
+    }
+    assert_eq!(lhe[6].pdf, None);
+    // LHE -> LHE: the line verbatim, once.
+    let same = String::from_utf8(write_lhe(&run, &lhe)).unwrap();
+    assert_eq!(same.matches("#pdf").count(), 8, "{same}");
+    assert!(same.contains("\n#pdf    21    2  1.272034e-02  8.879333e-02  8.522810e+01  2.432535e-01  5.120440e-02\n<rwgt>\n"), "{same}");
+
+    // PDFSUP 0 or negative: HepMC's 0, "unknown".
+    let unknown = text.replace(" 247000 21100 ", " 0 -1 ");
+    let (_, e) = read_bytes(unknown.as_bytes(), "pythia.lhe").unwrap();
+    assert_eq!(e[0].pdf.as_ref().unwrap().pdf_id, Some([0, 0]));
+
+    // LHE -> HepMC3 and HepMC2 -> LHE.
+    let hepmc3 = {
+        let mut w = io::hepmc3::Writer::new(Vec::new(), WriteOptions::default());
+        for e in &lhe {
+            w.write_event(e, &run).unwrap();
+        }
+        String::from_utf8(w.finish(&run).unwrap()).unwrap()
+    };
+    assert!(hepmc3.contains("\nA 0 GenPdfInfo 21 2 0.01272034 0.08879333 85.2281 0.2432535 0.0512044 247000 21100\n"), "{hepmc3}");
+    assert_eq!(hepmc3.matches("GenPdfInfo").count(), 1);
+    let hepmc2 = {
+        let mut w = io::hepmc2::Writer::new(Vec::new(), WriteOptions::default());
+        for e in &lhe {
+            w.write_event(e, &run).unwrap();
+        }
+        String::from_utf8(w.finish(&run).unwrap()).unwrap()
+    };
+    assert!(
+        hepmc2
+            .contains("\nF 21 2 0.01272034 0.08879333 85.2281 0.2432535 0.0512044 247000 21100\n"),
+        "{hepmc2}"
+    );
+    assert_eq!(hepmc2.matches("\nF ").count(), 1);
+    macro_rules! read_all {
+        ($reader:expr) => {{
+            let mut reader = $reader.unwrap();
+            let mut events = Vec::new();
+            let mut event = Event::new();
+            while reader.read_event(&mut event).unwrap() {
+                events.push(event.clone());
+            }
+            (reader.run_info().clone(), events)
+        }};
+    }
+    let read3 = read_all!(io::hepmc3::Reader::new(hepmc3.as_bytes(), "e.hepmc3"));
+    let read2 = read_all!(io::hepmc2::Reader::new(hepmc2.as_bytes(), "e.hepmc2"));
+    for (name, (hrun, hepmc)) in [("e.hepmc3", read3), ("e.hepmc2", read2)] {
+        assert_eq!(hepmc[0].pdf.as_ref(), Some(&want), "{name}");
+        let back = write_lhe(&hrun, &hepmc);
+        let back = String::from_utf8(back).unwrap();
+        assert!(
+            back.contains("\n 2212 2212 6500.0 6500.0 0 0 247000 21100 3 1\n"),
+            "{name}: {back}"
+        );
+        assert!(back.contains("\n 2 -1 0 0 502 501 0.0 0.0 -100.0 100.0 0.0 0.0 9.0\n#pdf 21 2 0.01272034 0.08879333 85.2281 0.2432535 0.0512044\n<rwgt>\n"), "{name}: {back}");
+        assert_eq!(back.matches("#pdf").count(), 1, "{name}");
+        let (_, again) = read_bytes(back.as_bytes(), name).unwrap();
+        assert_eq!(again[0].pdf.as_ref(), Some(&want), "{name}");
+        assert_eq!(again[1].pdf, None, "{name}");
+    }
+}
+
 #[test]
 fn truncated_file_gives_complete_events_then_an_error_naming_the_line() {
     let Some(dir) = common::corpus_dir() else {

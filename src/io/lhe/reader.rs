@@ -67,6 +67,12 @@
 //! blank, comments or tags (`leading`); after the particles every line that is not part of a
 //! `<rwgt>` or `<weights>` block (`#aMCatNLO`, `#pdf`, `<scales>`, `<mgrwt>`, `<clustering>`,
 //! unknown tags), in order (`trailer`); `<scales>` attributes are also parsed into `scales`.
+//! The first `#pdf` line after the particles, Pythia 8's `#pdf id1 id2 x1 x2 Q xf1 xf2`, also
+//! gives `event.pdf` (HepMC's PDF info: parton ids, x, factorisation scale, x f(x)), with the
+//! LHAPDF set ids from the init's PDFSUP when positive, else 0 (HepMC's "unknown"); a `#pdf`
+//! line of any other form (fields missing, more than seven, not numbers) gives none and is
+//! only kept verbatim, so that files of other tools, which may write other things there, read
+//! as before.
 //!
 //! **Numbers** are separated by spaces, tabs or any other control character, and read with
 //! Fortran leniency: `D` exponents (`1.0D+00`), exponents without a letter (`0.1-100`), glued
@@ -92,8 +98,8 @@
 use super::{attribute, event_tag, is_tag, tag_attributes, tag_end, unescape, Attributes};
 use crate::error::{Error, Result};
 use crate::event::{
-    Beam, CrossSection, Event, LheEventExtra, LheRunExtra, Particle, ParticleId, Process, RunInfo,
-    Tool, Vertex, VertexId,
+    Beam, CrossSection, Event, LheEventExtra, LheRunExtra, Particle, ParticleId, PdfInfo, Process,
+    RunInfo, Tool, Vertex, VertexId,
 };
 use crate::io::text::{parse_i64, show, LineReader};
 use crate::kinematics::FourVector;
@@ -571,6 +577,7 @@ impl<R: BufRead> Reader<R> {
         // Until the first line after the particles that is not blank: a particle line there
         // is one more than NUP (free-format lines that follow the particles never parse as one).
         let mut after_particles = true;
+        let mut pdf_seen = false;
         loop {
             let Some(line) = lines.next_line()? else {
                 return Err(lines.truncated(format!(
@@ -655,6 +662,12 @@ impl<R: BufRead> Reader<R> {
                         };
                         if is_tag(t, b"scales") {
                             parse_scales(t, &mut extra.scales);
+                        }
+                        if !pdf_seen && pdf_fields(t).is_some() {
+                            // the first `#pdf` line decides, as in Pythia's reader
+                            pdf_seen = true;
+                            event.pdf = pdf_fields(keep.trim_ascii_start())
+                                .and_then(|f| parse_pdf_line(f, &run.beams));
                         }
                         let s = pooled(&mut state.pool, keep);
                         extra.trailer.push(s);
@@ -1657,6 +1670,38 @@ fn parse_scales(t: &[u8], scales: &mut Vec<(String, f64)>) {
 
 // ---------------------------------------------------------------------------
 // Event lines and numbers
+
+/// The text after the tag of a `#pdf` line (Pythia's tag, exactly: `#pdf`
+/// then a blank or the end of the line), else None (`#pdfset`, `# pdf`).
+pub(crate) fn pdf_fields(t: &[u8]) -> Option<&[u8]> {
+    let rest = t.strip_prefix(b"#pdf")?;
+    rest.first().is_none_or(|&b| b <= b' ').then_some(rest)
+}
+
+/// `id1 id2 x1 x2 Q xf1 xf2`, the fields of the `#pdf` line Pythia 8's LHE
+/// writer puts after the particles (its reader takes them in this order; the
+/// densities are x f(x), as HepMC's), with the LHAPDF set ids from the init's
+/// PDFSUP when positive, else 0 (HepMC's value for an unknown set; Pythia's
+/// HepMC interface writes 0 too). Anything else, a field too few or too many,
+/// one that is not a number or a parton id that is not an integer, is None:
+/// other tools may write other things after `#pdf`, and the line is kept
+/// verbatim whatever it holds.
+fn parse_pdf_line(fields: &[u8], beams: &[Beam]) -> Option<PdfInfo> {
+    let mut f = NumFields::new(fields);
+    let parton_id = [f.i32("id1").ok()?, f.i32("id2").ok()?];
+    let x = [f.f64("x1").ok()?, f.f64("x2").ok()?];
+    let scale = f.f64("Q").ok()?;
+    let xf = [f.f64("xf1").ok()?, f.f64("xf2").ok()?];
+    f.finish("xf2").ok()?;
+    let set = |i: usize| beams.get(i).map_or(0, |b| b.pdf_set.max(0));
+    Some(PdfInfo {
+        parton_id,
+        x,
+        scale,
+        xf,
+        pdf_id: Some([set(0), set(1)]),
+    })
+}
 
 /// The fields of the event's first line.
 struct EventLine {

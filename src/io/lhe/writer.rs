@@ -20,20 +20,24 @@
 //! (0 and 9 when NaN). `<rwgt>` and `<weights>` blocks are regenerated from `event.weights` as
 //! `LheEventExtra.weight_layout` says, at their places among the verbatim trailer lines; weights
 //! not in the layout and not NaN are added to the `<rwgt>` block, under their names.
+//! An event with PDF info but no verbatim `#pdf` line gets one after its particles (below).
 //!
 //! **Other events** (e.g. showered HepMC): the incoming partons (status 21; when there is none,
 //! the incoming particles of `event.signal_vertex`) as ISTUP -1 with mothers 0 0, then the
 //! resonances (status 22, ISTUP 2) and the final state (status 1) in arena order. Mothers are
 //! the range (first, last) of the nearest written ancestors, or of the incoming partons when
 //! there is none. Weights after the first go to an `<rwgt>` block named by `RunInfo.weight_names`.
-//! Dropped: the beams and every other particle (the showering and hadronisation history, decayed
-//! hadrons), vertices and their positions, the event number, polarisation angles, barcodes,
-//! parton densities, heavy-ion and random-state records and every HepMC attribute. MeV momenta
-//! are converted to GeV.
+//! PDF info (HepMC2 `F`, HepMC3 `GenPdfInfo`) is written after the particles as Pythia 8 writes
+//! it, `#pdf id1 id2 x1 x2 Q xf1 xf2`, which the reader takes back; its set ids give the
+//! synthesised init's PDFSUP (from the first event). Dropped: the beams and every other particle
+//! (the showering and hadronisation history, decayed hadrons), vertices and their positions, the
+//! event number, polarisation angles, barcodes, heavy-ion and random-state records and every
+//! HepMC attribute. MeV momenta are converted to GeV.
 
 use super::push_escaped;
+use super::reader::pdf_fields;
 use crate::error::Result;
-use crate::event::{Beam, Event, LheEventExtra, MomentumUnit, Particle, Process, RunInfo};
+use crate::event::{Beam, Event, LheEventExtra, MomentumUnit, Particle, PdfInfo, Process, RunInfo};
 use crate::io::float::{push_f64, push_int};
 use crate::io::{out_err, EventBuffer, WriteOptions};
 use std::io::Write;
@@ -323,6 +327,18 @@ impl<W: Write> Writer<W> {
         self.buf.push(b'\n');
     }
 
+    /// PDF info as Pythia 8 writes it after the particles, `#pdf id1 id2 x1 x2 Q xf1 xf2`,
+    /// which the reader (and Pythia's) takes back; the set ids go to the init's PDFSUP.
+    fn pdf_line(&mut self, pdf: &PdfInfo) {
+        self.buf.extend_from_slice(b"#pdf");
+        self.int(pdf.parton_id[0].into());
+        self.int(pdf.parton_id[1].into());
+        for v in [pdf.x[0], pdf.x[1], pdf.scale, pdf.xf[0], pdf.xf[1]] {
+            self.f64(v);
+        }
+        self.buf.push(b'\n');
+    }
+
     fn lhe_event(&mut self, event: &Event, extra: &LheEventExtra, run: &RunInfo) {
         self.buf.extend_from_slice(b"<event");
         push_attributes(&mut self.buf, &extra.tag_attributes);
@@ -346,6 +362,16 @@ impl<W: Write> Writer<W> {
                 _ => graph_mothers(event, p, skip, extra.single_mother_zero),
             };
             self.particle_line(p, status_to_istup(p.status), mothers, unit);
+        }
+        // The reader keeps a `#pdf` line verbatim: write one only for PDF info that has none.
+        if let Some(pdf) = &event.pdf {
+            if !extra
+                .trailer
+                .iter()
+                .any(|l| pdf_fields(l.trim_start().as_bytes()).is_some())
+            {
+                self.pdf_line(pdf);
+            }
         }
 
         // Weights the layout does not place go to the <rwgt> block.
@@ -486,6 +512,9 @@ impl<W: Write> Writer<W> {
             self.particle_line(p, istup, mothers, unit);
         }
         self.order = order;
+        if let Some(pdf) = &event.pdf {
+            self.pdf_line(pdf);
+        }
         let n = event.weights.len();
         if n > 1 && self.keeps(1) {
             let slots = (1..n as u32).filter(|&i| !event.weights[i as usize].is_nan());
