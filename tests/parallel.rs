@@ -400,6 +400,58 @@ fn convert_output_is_the_same_for_every_thread_count() {
     }
 }
 
+/// Pythia's `#pdf` lines become PDF info (HepMC2 `F`, HepMC3 `GenPdfInfo`) and come back as
+/// `#pdf` lines in LHE output alike with one thread and several (the pieces' readers take the
+/// init's PDFSUP from the snapshot); every fifth line is not Pythia's form and gives none.
+#[test]
+fn lhe_pdf_lines_convert_alike_for_every_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = std::fs::read_to_string(production_lhe(dir.path(), 3000)).unwrap();
+    let mut k = 0;
+    let text = plain
+        .split_inclusive("</event>\n")
+        .map(|block| {
+            k += 1;
+            let line = if k % 5 == 0 {
+                "#pdf 21 21 0.1 0.2".to_string()
+            } else {
+                format!(
+                    "#pdf 21 21 {} 0.2 {}.5 0.25 0.75",
+                    0.01 * (k % 90 + 1) as f64,
+                    k
+                )
+            };
+            block.replacen("</event>\n", &format!("{line}\n</event>\n"), 1)
+        })
+        .collect::<String>();
+    let input = dir.path().join("pdf.lhe");
+    std::fs::write(&input, text).unwrap();
+    let input = input.to_str().unwrap().to_string();
+    for (to, ext, tag) in [
+        (Format::HepMC2, "hepmc2", "\nF 21 21 "),
+        (Format::HepMC3, "hepmc3", "\nA 0 GenPdfInfo 21 21 "),
+    ] {
+        convert_with_threads(dir.path(), &input, to, ext, &[2, 3]);
+        let out = dir.path().join(format!("one.{ext}"));
+        let bytes = String::from_utf8(read(&out)).unwrap();
+        assert_eq!(bytes.matches(tag).count(), 2400, "{to}");
+        assert!(bytes.contains(&format!("{tag}0.02 0.2 1.5 0.25 0.75 247000 247000\n")));
+        // and back to LHE
+        let back_in = dir.path().join(format!("pdf_in.{ext}"));
+        std::fs::rename(&out, &back_in).unwrap();
+        convert_with_threads(
+            dir.path(),
+            back_in.to_str().unwrap(),
+            Format::Lhe,
+            "lhe",
+            &[2, 3],
+        );
+        let back = String::from_utf8(read(&dir.path().join("one.lhe"))).unwrap();
+        assert_eq!(back.matches("\n#pdf 21 21 ").count(), 2400, "{to}");
+        assert!(back.contains(" 0 0 247000 247000 3 1\n"), "{to}");
+    }
+}
+
 #[test]
 fn chunks_cover_every_event_once_in_order() {
     for total in [0u64, 1, 5, 37, 1000] {
