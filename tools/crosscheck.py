@@ -1122,6 +1122,70 @@ def check_heavy_ion(bindir: Path, tmp: Path, rep: Report, timeout: float):
             rep.line("PASS", name, f"pyhepmc reads our {fmt}: heavy-ion values")
 
 
+def check_lhe_pdf(bindir: Path, tmp: Path, rep: Report, timeout: float):
+    """Pythia 8's LHE `#pdf id1 id2 x1 x2 Q xf1 xf2` lines: pyhepmc must read those numbers as
+    the pdf_info of our HepMC2 and HepMC3 output, with the init's PDFSUP as pdf ids, and the LHE
+    we write from that HepMC must carry the same `#pdf` numbers again."""
+    name = "generated/lhe_pythia_pdf_lines"
+    try:
+        import pyhepmc
+    except ImportError:
+        rep.line("SKIP", name, "all", "pyhepmc is not installed")
+        return
+    src = REPO / "fixtures" / "quirk_pairs_m1000.lhe"
+    if not src.is_file():
+        rep.line("SKIP", name, "all", "fixtures/quirk_pairs_m1000.lhe not found")
+        return
+    head, rest = src.read_text().split("<event>", 1)
+    init = re.search(r"<init>\s*\n(.*)\n", head)
+    beam = init.group(1).split()
+    beam[6:8] = ["247000", "21100"]  # PDFSUP of each beam
+    head = head.replace(init.group(1), " " + " ".join(beam), 1)
+    blocks = ("<event>" + rest).split("</event>\n")[:20]
+    want = []
+    out = [head]
+    for k, b in enumerate(blocks):
+        pdf = [21, 2 - k % 3, 0.01 * (k + 1), 0.3 / (k + 1), 91.1876 + k, 1.5 + k, 0.25 * k]
+        want.append(pdf + [247000, 21100])
+        out.append(b + "#pdf " + "  ".join(f"{v:.6e}" if isinstance(v, float) else str(v) for v in pdf) + "\n</event>\n")
+    out.append("</LesHouchesEvents>\n")
+    lhe = tmp / "pythia_pdf.lhe"
+    lhe.write_text("".join(out))
+    want = [[float(f"{v:.6e}") if isinstance(v, float) else v for v in w] for w in want]
+    for fmt in ("hepmc2", "hepmc3"):
+        dst = tmp / f"pythia_pdf.{fmt}"
+        ok, why = convert(bindir, lhe, dst, fmt, None, timeout)
+        if not ok:
+            rep.line("FAIL", name, f"quirk-convert -> {fmt}", why)
+            continue
+        problems = []
+        with pyhepmc.open(str(dst), "r", format=fmt) as reader:
+            got = []
+            for ev in reader:
+                p = ev.pdf_info
+                got.append(None if p is None else [p.parton_id1, p.parton_id2, p.x1, p.x2, p.scale, p.xf1, p.xf2, p.pdf_id1, p.pdf_id2])
+        if len(got) != len(want):
+            problems.append(f"pyhepmc read {len(got)} events of {len(want)}")
+        for k, (g, w) in enumerate(zip(got, want)):
+            if g is None or not all(close(a, b) for a, b in zip(g, w)):
+                problems.append(f"event {k + 1}: pdf_info {g}, expected {w}")
+        back = tmp / f"pythia_pdf_back_{fmt}.lhe"
+        ok, why = convert(bindir, dst, back, "lhe", None, timeout)
+        if not ok:
+            problems.append(f"-> lhe: {why}")
+        else:
+            lines = [l.split()[1:] for l in back.read_text().splitlines() if l.startswith("#pdf")]
+            again = [[int(x) for x in l[:2]] + [float(x) for x in l[2:]] for l in lines]
+            if len(again) != len(want) or not all(close(a, b) for g, w in zip(again, want) for a, b in zip(g, w[:7])):
+                problems.append(f"LHE written from it: #pdf lines {again[:2]}.., expected {[w[:7] for w in want[:2]]}..")
+            if " 247000 21100 " not in back.read_text():
+                problems.append("LHE written from it: PDFSUP is not 247000 21100")
+        if problems:
+            rep.line("FAIL", name, f"pyhepmc reads our {fmt}", "; ".join(problems[:MAX_DIFFS]))
+        else:
+            rep.line("PASS", name, f"pyhepmc reads our {fmt}: pdf_info of the #pdf lines, and back to LHE")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dump", nargs=3, metavar=("MODE", "FILE", "OUT"), help=argparse.SUPPRESS)
@@ -1161,6 +1225,8 @@ def main(argv=None) -> int:
             check_grown_names(bindir, tmp, rep, args.timeout)
         if bindir is not None and (not args.k or args.k in "generated/hepmc2_heavy_ion"):
             check_heavy_ion(bindir, tmp, rep, args.timeout)
+        if bindir is not None and (not args.k or args.k in "generated/lhe_pythia_pdf_lines"):
+            check_lhe_pdf(bindir, tmp, rep, args.timeout)
     finally:
         if args.keep is None:
             shutil.rmtree(tmp, ignore_errors=True)
