@@ -9,7 +9,9 @@
 //! `processes`. Otherwise a minimal header is synthesised: `version="3.0"`, an `<initrwgt>`
 //! declaring `weight_names[1..]`, an init from `RunInfo.beams` and `processes` (when empty: IDBMUP
 //! and EBMUP from the first event's beam particles, IDWTUP 3, one process with the event's cross
-//! section and process id) and one `<generator>` line per `RunInfo.tools` entry. The header and
+//! section and process id) and one `<generator>` line per `RunInfo.tools` entry. (HepMC2's `C`
+//! lines give the run one process with only a cross section, LPRUP 0 and XMAXUP 0: it is the
+//! whole run's, not the first event's process's, and chunks must write the single run's init.) The header and
 //! init are written before the first event, or by [`Writer::finish`] when there is none.
 //!
 //! **Events from LHE** (`event.lhe` is set): the synthesised beams are left out, statuses are
