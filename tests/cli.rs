@@ -618,6 +618,72 @@ fn an_event_that_cannot_be_processed_exits_3() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// `production_lhe(6)` whose events carry one `<rwgt>` weight of this id.
+fn lhe_with_weight_id(id: &str) -> String {
+    production_lhe(6, &[]).replace(
+        "</event>\n",
+        &format!("<rwgt>\n<wgt id='{id}'> 0.5 </wgt>\n</rwgt>\n</event>\n"),
+    )
+}
+
+/// HepMC2 weight names have no escapes (HepMC 2 and HepMC3 read a name up to
+/// the next `"`): a `\` is written as it is, and a name holding `"` cannot be
+/// written, an event error (exit 3) that names the weight and suggests HepMC3,
+/// with any thread count; quirk-merge's HepMC2 output alike.
+#[test]
+fn a_weight_name_hepmc2_cannot_hold_exits_3() {
+    let dir = tempdir();
+    let backslash = file(dir.path(), "bs.lhe", lhe_with_weight_id("pdf\\set"));
+    let quote = file(dir.path(), "dq.lhe", lhe_with_weight_id("mu\"R"));
+    let says = "HepMC2 output, event 1 (number 1): weight 2 of 2 is named 'mu\"R': a HepMC2 N line cannot hold a '\"'";
+    for threads in ["1", "2"] {
+        let out = dir.path().join("bs.hepmc2");
+        let r = run(
+            CONVERT,
+            &[path_str(&backslash), path_str(&out), "--threads", threads],
+        );
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains("\nN 2 \"Weight\" \"pdf\\set\"\n"), "{text}");
+        let out = dir.path().join("dq.hepmc2");
+        let r = run(
+            CONVERT,
+            &[path_str(&quote), path_str(&out), "--threads", threads],
+        );
+        assert_eq!(r.code, Some(3), "{}", r.stderr);
+        assert!(r.stderr.contains(says), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("write HepMC3 output (.hepmc3)"),
+            "{}",
+            r.stderr
+        );
+        assert!(!out.exists());
+        let r = run(
+            MERGE,
+            &[
+                path_str(&quote),
+                "--efrac",
+                "0.5",
+                "--threads",
+                threads,
+                "-o",
+                path_str(&out),
+            ],
+        );
+        assert_eq!(r.code, Some(3), "{}", r.stderr);
+        assert!(r.stderr.contains("is named 'mu\"R'"), "{}", r.stderr);
+        assert!(!out.exists());
+        // HepMC3 output keeps the name.
+        let out = dir.path().join("dq.hepmc3");
+        let r = run(CONVERT, &[path_str(&quote), path_str(&out)]);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        assert!(std::fs::read_to_string(&out)
+            .unwrap()
+            .contains("\nW Weight\\|mu\"R\n"));
+    }
+    assert!(part_files(dir.path()).is_empty());
+}
+
 // ---------------------------------------------------------------------------
 // Accounting
 

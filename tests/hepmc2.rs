@@ -413,7 +413,7 @@ fn two_body_event() -> Event {
 fn writer_numbers_barcodes_and_orders_orphans_first() {
     let e = two_body_event();
     let run = RunInfo {
-        weight_names: vec!["nominal".into(), "mu\"R\\2".into()],
+        weight_names: vec!["nominal".into(), "mu_R\\2".into()],
         ..Default::default()
     };
     let mut w = Writer::new(Vec::new(), WriteOptions::default());
@@ -423,7 +423,7 @@ fn writer_numbers_barcodes_and_orders_orphans_first() {
     let expected = "HepMC::Version 2.06.09\n\
         HepMC::IO_GenEvent-START_EVENT_LISTING\n\
         E 42 -1 -1.0 -1.0 -1.0 0 -2 2 10001 0 0 3 1.0 0.5 2.0\n\
-        N 3 \"nominal\" \"mu\\\"R\\\\2\" \"w2\"\n\
+        N 3 \"nominal\" \"mu_R\\2\" \"w2\"\n\
         U GEV MM\n\
         V -1 0 0.0 0.0 0.0 0.0 1 1 0\n\
         P 10001 2212 0.0 0.0 6500.0 6500.0 0.938 4 0.0 0.0 -1 0\n\
@@ -434,7 +434,7 @@ fn writer_numbers_barcodes_and_orders_orphans_first() {
         HepMC::IO_GenEvent-END_EVENT_LISTING\n";
     assert_eq!(text, expected);
     let back = read_ok(text.as_bytes(), "t");
-    assert_eq!(back[0].1.weight_names, vec!["nominal", "mu\"R\\2", "w2"]);
+    assert_eq!(back[0].1.weight_names, vec!["nominal", "mu_R\\2", "w2"]);
     let b = &back[0].0;
     assert_eq!(b.signal_vertex, Some(VertexId(1)));
     assert_eq!(b.beams, [Some(ParticleId(0)), None]);
@@ -488,6 +488,53 @@ fn writer_rejects_what_hepmc2_cannot_hold() {
     let mut w = Writer::new(Vec::new(), WriteOptions::default());
     let msg = w.write_event(&e, &run).unwrap_err().to_string();
     assert!(msg.contains("self-loop"), "{msg}");
+}
+
+/// Weight names are written between quotes as they are, as HepMC 2.06 and
+/// HepMC3's `WriterAsciiHepMC2` write them and their readers (and pyhepmc)
+/// read them, up to the next `"`: a `\` is one backslash both ways (it was
+/// written `\\`, which HepMC3 read back as two). A name holding `"` has no
+/// HepMC2 form (it was written `\"`, which made HepMC3 read a cut name or
+/// refuse the file): an event error (exit 3) naming the weight, nothing written.
+#[test]
+fn weight_names_are_written_as_hepmc_reads_them() {
+    let mut run = RunInfo {
+        weight_names: vec!["Weight".into(), "pdf\\set".into(), "end\\".into()],
+        ..RunInfo::default()
+    };
+    let e = two_body_event();
+    let text = write_all(&[(e.clone(), run.clone())], WriteOptions::default()).unwrap();
+    let s = String::from_utf8_lossy(&text);
+    assert!(
+        s.contains("\nN 3 \"Weight\" \"pdf\\set\" \"end\\\"\n"),
+        "{s}"
+    );
+    check_delphes_rules(&text).unwrap();
+    let back = read_ok(&text, "names.hepmc2");
+    assert_eq!(back[0].1.weight_names, run.weight_names);
+
+    run.weight_names[2] = "mu\"R".into();
+    let mut w = Writer::new(Vec::new(), WriteOptions::default());
+    match w.write_event(&e, &run) {
+        Err(err @ Error::Event { .. }) => {
+            assert_eq!(err.exit_code(), 3);
+            let msg = err.to_string();
+            assert!(
+                msg.starts_with("HepMC2 output, event 1 (number 42): weight 3 of 3 is named 'mu\"R': a HepMC2 N line cannot hold a '\"'"),
+                "{msg}"
+            );
+            assert!(msg.contains("write HepMC3 output (.hepmc3)"), "{msg}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(w.get_ref().is_empty());
+    // Names beyond --max-weights are not written, so not refused.
+    let options = WriteOptions {
+        max_weights: Some(2),
+        ..WriteOptions::default()
+    };
+    let text = write_all(&[(e, run)], options).unwrap();
+    assert!(String::from_utf8_lossy(&text).contains("\nN 2 \"Weight\" \"pdf\\set\"\n"));
 }
 
 #[test]

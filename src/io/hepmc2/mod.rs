@@ -53,9 +53,12 @@
 //!   run's single [`Process`](crate::event::Process) entry (latest wins).
 //!   `H` is kept as its fields joined by single spaces. Unit names are read
 //!   case-insensitively.
-//! - Weight names are written in double quotes with `"` and `\` escaped by a
-//!   backslash; the reader undoes `\"` and `\\` and keeps any other backslash.
-//!   Line ends inside names are written as spaces.
+//! - Weight names are written between double quotes as they are, with no
+//!   escapes, and a name is read up to the next `"`: what HepMC 2.06 and
+//!   HepMC3's `WriterAsciiHepMC2`/`ReaderAsciiHepMC2` (and so pyhepmc) do, so
+//!   a `\` is one backslash both ways. A name holding `"` cannot be written
+//!   (an event error that suggests HepMC3 output); line ends inside names are
+//!   written as spaces.
 //! - HepMC2 cannot carry the HepMC3 event position, attributes or LHE extras:
 //!   the writer leaves them out.
 

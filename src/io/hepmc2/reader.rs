@@ -1053,24 +1053,14 @@ fn parse_n_line(c: &mut Cursor<'_>, line: NamesLine<'_>) -> Result<bool, Fail> {
             };
         }
         c.i += 1;
+        // The name runs to the next `"`: HepMC2 has no escapes (HepMC 2.06 and
+        // HepMC3 read and write names so), and a backslash is one backslash.
+        let Some(len) = memchr::memchr(b'"', &c.s[c.i..]) else {
+            return Err(Fail::Message("a weight name has no closing quote".into()));
+        };
         buf.clear();
-        loop {
-            match c.s.get(c.i) {
-                None => return Err(Fail::Message("a weight name has no closing quote".into())),
-                Some(b'"') => {
-                    c.i += 1;
-                    break;
-                }
-                Some(b'\\') if matches!(c.s.get(c.i + 1), Some(b'"') | Some(b'\\')) => {
-                    buf.push(c.s[c.i + 1]);
-                    c.i += 2;
-                }
-                Some(&b) => {
-                    buf.push(b);
-                    c.i += 1;
-                }
-            }
-        }
+        buf.extend_from_slice(&c.s[c.i..c.i + len]);
+        c.i += len + 1;
         if !c.at_separator(c.i) {
             return Err(Fail::Message(
                 "a closing quote must be followed by a space".into(),
@@ -1427,10 +1417,14 @@ mod tests {
         assert_eq!(r.run_info().total_cross_section(), Some((1.5, 0.5)));
     }
 
+    /// Names run to the next `"`, backslashes and all, as HepMC 2.06 and
+    /// HepMC3 (pyhepmc) read them: a `\\` is two backslashes, not an escape
+    /// (before, `\\` and `\"` were undone, so what HepMC wrote as `a\\b`
+    /// read as `a\b`, and a name ending in `\` swallowed its closing quote).
     #[test]
-    fn weight_names_quoted_and_escaped() {
+    fn weight_names_quoted_without_escapes() {
         let text = format!(
-            "{HEAD}E 1 -1 -1 -1 -1 0 0 0 0 0 0 3 1 2 3\nN 3 \"a b \" \"q\\\"uote\" \"back\\\\slash\\x\"\n\
+            "{HEAD}E 1 -1 -1 -1 -1 0 0 0 0 0 0 4 1 2 3 4\nN 4 \"a b \" \"two\\\\\" \"back\\slash\\x\" \"end\\\"\n\
              E 2 -1 -1 -1 -1 0 0 0 0 0 0 1 1\nN 1 \"only\"\n"
         );
         let mut r = Reader::new(text.as_bytes(), "t").unwrap();
@@ -1438,7 +1432,7 @@ mod tests {
         assert!(r.read_event(&mut e).unwrap());
         assert_eq!(
             r.run_info().weight_names,
-            vec!["a b ", "q\"uote", "back\\slash\\x"]
+            vec!["a b ", "two\\\\", "back\\slash\\x", "end\\"]
         );
         assert!(r.read_event(&mut e).unwrap());
         assert_eq!(r.run_info().weight_names, vec!["only"]);
@@ -1447,6 +1441,14 @@ mod tests {
         ));
         assert!(
             msg.contains("missing field: expected a quoted weight name"),
+            "{msg}"
+        );
+        // `\"` is no escape: the name ends there, and text follows its quote.
+        let msg = err_of(&format!(
+            "{HEAD}E 1 -1 -1 -1 -1 0 0 0 0 0 0 1 1\nN 1 \"q\\\"uote\"\n"
+        ));
+        assert!(
+            msg.contains("a closing quote must be followed by a space"),
             "{msg}"
         );
     }

@@ -10,7 +10,9 @@
 //!   vertex and beams are written as barcodes (0: none); weights are capped by
 //!   [`WriteOptions::max_weights`].
 //! - `N` is written when the run has weight names (one per written weight;
-//!   missing names are `w<k>` with k the 0-based weight index), `U` after every
+//!   missing names are `w<k>` with k the 0-based weight index; each name as it
+//!   is between double quotes, as HepMC writes it: no escapes, so a name holding
+//!   `"` is an [`Error::Event`] that suggests HepMC3 output), `U` after every
 //!   `E`, `C`, `H` and `F` when the event has them (`F` with 9 fields when the
 //!   pdf set ids are known, else 7).
 //! - Vertices in arena order, each followed by its orphan incoming particles
@@ -378,7 +380,17 @@ impl<W: Write> Writer<W> {
             for k in 0..n_w {
                 out.extend_from_slice(b" \"");
                 match run.weight_names.get(k) {
-                    Some(name) => push_quoted(out, name),
+                    Some(name) => {
+                        if !push_quoted(out, name) {
+                            return Err(self.event_error(
+                                event,
+                                format!(
+                                    "weight {} of {n_w} is named '{name}': a HepMC2 N line cannot hold a '\"' in a name (HepMC 2 and HepMC3 read a name up to the next '\"', with no escapes); write HepMC3 output (.hepmc3), which keeps the name",
+                                    k + 1
+                                ),
+                            ));
+                        }
+                    }
                     None => {
                         out.push(b'w');
                         push_int(out, k);
@@ -569,18 +581,20 @@ impl LineEnds {
     }
 }
 
-/// Append a weight name for a quoted field: `"` and `\` escaped, line ends as spaces.
-fn push_quoted(out: &mut Vec<u8>, name: &str) {
+/// Append a weight name for a quoted field as HepMC 2.06 and HepMC3 write it:
+/// its bytes as they are, line ends as spaces. There are no escapes: their
+/// readers (and pyhepmc, and ours) take a name up to the next `"`, so a `\`
+/// written as `\\` would read back as two. False, with the name partly
+/// written, when it holds a `"`, which no HepMC2 reader can give back.
+fn push_quoted(out: &mut Vec<u8>, name: &str) -> bool {
     for &b in name.as_bytes() {
         match b {
-            b'"' | b'\\' => {
-                out.push(b'\\');
-                out.push(b);
-            }
+            b'"' => return false,
             b'\n' | b'\r' => out.push(b' '),
             _ => out.push(b),
         }
     }
+    true
 }
 
 /// The first line (0-based index, length without its line end) of at least `DELPHES_MAX_LINE` bytes.
@@ -852,22 +866,14 @@ fn check_event(lines: &[&[u8]], mut i: usize, end: usize) -> Result<usize, Strin
     Ok(i)
 }
 
-/// Check `n` quoted names (escapes `\"` and `\\`) and nothing after them.
+/// Check `n` quoted names (each up to the next `"`: HepMC2 has no escapes) and nothing after them.
 fn check_names(mut rest: &[u8], n: usize) -> Result<(), String> {
     for _ in 0..n {
         rest = rest.trim_ascii_start();
         rest = rest
             .strip_prefix(b"\"")
             .ok_or("expected a weight name in double quotes")?;
-        let mut j = 0;
-        loop {
-            match rest.get(j) {
-                None => return Err("unterminated weight name".into()),
-                Some(b'\\') => j += 2,
-                Some(b'"') => break,
-                _ => j += 1,
-            }
-        }
+        let j = memchr::memchr(b'"', rest).ok_or("unterminated weight name")?;
         rest = &rest[j + 1..];
         if !matches!(rest.first(), None | Some(b' ')) {
             return Err("a closing quote must be followed by a space".into());
