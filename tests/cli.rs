@@ -411,6 +411,13 @@ fn bad_input_exits_2_naming_file_and_line() {
     let dir = tempdir();
     let good = production_lhe(3, &[]);
     let cut = &good[..good.len() - 200];
+    // the same weight id twice in event 2 (one of its values would be lost)
+    let mut twice = good.clone();
+    let second = twice.match_indices("</event>\n").nth(1).unwrap().0;
+    twice.insert_str(
+        second,
+        "<rwgt>\n<wgt id='a'> 1 </wgt>\n<wgt id='a'> 2 </wgt>\n</rwgt>\n",
+    );
     let cases = [
         (
             "cut.lhe",
@@ -426,6 +433,11 @@ fn bad_input_exits_2_naming_file_and_line() {
             "empty.lhe",
             Vec::new(),
             "empty.lhe: cannot recognise the format: the input is empty",
+        ),
+        (
+            "twice.lhe",
+            twice.into_bytes(),
+            "twice.lhe:23 (event 2): the weight id 'a' is given twice in this event",
         ),
     ];
     for (name, bytes, says) in cases {

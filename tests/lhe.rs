@@ -802,6 +802,61 @@ fn weights_by_id_positional_and_new() {
     }
 }
 
+/// A weight given twice in one event (the same `<wgt id>` twice, in one `<rwgt>` or two, or
+/// a positional `<weights>` value named like an id the `<rwgt>` gave) is bad input named by
+/// file, line, event and id: the event holds one value per weight, and the last one was taken
+/// without a word (LHE output wrote it twice, HepMC kept it alone). The same id in other
+/// events is what every file does.
+#[test]
+fn a_weight_given_twice_in_an_event_is_an_error() {
+    let head = "<LesHouchesEvents version=\"3.0\">\n<header>\n<initrwgt>\n<weightgroup name='g'>\n<weight id='a'>A</weight>\n<weight id='b'>B</weight>\n</weightgroup>\n</initrwgt>\n</header>\n<init>\n 2212 2212 6500 6500 0 0 0 0 3 1\n 1 0.1 1 1\n</init>\n";
+    let particles = " 2 1 2 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n";
+    let good = format!("<event>\n{particles}<rwgt>\n<wgt id='a'> 1 </wgt>\n<wgt id='b'> 2 </wgt>\n</rwgt>\n</event>\n");
+    let cases = [
+        // (the second event's weight lines, the line of the error counted from its <event> tag, the id)
+        ("<rwgt>\n<wgt id=\"a\"> 7.0 </wgt>\n<wgt id=\"a\"> 8.0 </wgt>\n<wgt id=\"b\"> 3.0 </wgt>\n</rwgt>\n", 7, "'a'"),
+        ("<rwgt><wgt id='b'>1</wgt><wgt id='a'>2</wgt><wgt id='b'>3</wgt></rwgt>\n", 5, "'b'"),
+        ("<rwgt>\n<wgt id='new'> 1 </wgt>\n</rwgt>\n<rwgt>\n<wgt id='new'> 2 </wgt>\n</rwgt>\n", 9, "'new'"),
+        // the general path (an entity in the id, another attribute)
+        ("<rwgt>\n<wgt id='x&amp;y'> 1 </wgt>\n<wgt id=\"x&amp;y\" info='i'> 2 </wgt>\n</rwgt>\n", 7, "'x&amp;y'"),
+        ("<rwgt>\n<wgt id='a'> 1 </wgt>\n<wgt info='i' id='a'> 2 </wgt>\n</rwgt>\n", 7, "'a'"),
+    ];
+    for (weights, line, id) in cases {
+        let text =
+            format!("{head}{good}<event>\n{particles}{weights}</event>\n</LesHouchesEvents>\n");
+        let err = read_bytes(text.as_bytes(), "twice.lhe").unwrap_err();
+        assert!(matches!(err, Error::Parse { .. }), "{err}");
+        let msg = err.to_string();
+        let want = format!(
+            "twice.lhe:{} (event 2): the weight id {id} is given twice in this event",
+            22 + line
+        );
+        assert!(msg.starts_with(&want), "{msg}\nexpected {want}");
+    }
+    // <weights> values named weights_1, .. (not the declared count, or with <rwgt>): an id
+    // `weights_1` in the same event's <rwgt> is the same weight.
+    let text = format!(
+        "{head}{good}<event>\n{particles}<rwgt>\n<wgt id='weights_1'> 1 </wgt>\n</rwgt>\n<weights> 4 5 </weights>\n</event>\n</LesHouchesEvents>\n"
+    );
+    let msg = read_bytes(text.as_bytes(), "pos.lhe")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.starts_with("pos.lhe:31 (event 2): event 2 (from line 23): value 1 of <weights> is the weight 'weights_1', which this event's <rwgt> gives too"),
+        "{msg}"
+    );
+    // Each id once per event, in any order, also after an event that gave it: read.
+    let text = format!(
+        "{head}{good}{good}<event>\n{particles}<rwgt><wgt id='b'>5</wgt><wgt id='a'>6</wgt></rwgt>\n<weights> 4 5 </weights>\n</event>\n</LesHouchesEvents>\n"
+    );
+    let (run, e) = read_bytes(text.as_bytes(), "once.lhe").unwrap();
+    assert_eq!(
+        run.weight_names,
+        ["Weight", "a", "b", "weights_1", "weights_2"]
+    );
+    assert_eq!(e[2].weights, [2.0, 6.0, 5.0, 4.0, 5.0]);
+}
+
 #[test]
 fn inconsistent_mother_ranges_are_kept_raw() {
     // Particle 5 names 3..4 as mothers while 4 already decayed alone into 6 (seen in NLO files),

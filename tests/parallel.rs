@@ -1119,6 +1119,70 @@ fn lhe_event_tags_after_other_text_fail_alike_in_one_thread_pieces_and_chunks() 
     }
 }
 
+/// A weight id given twice in event 250 (bad input, exit 2) and a weight name HepMC2 cannot
+/// hold first met at event 250 (an event the writer refuses, exit 3) fail in pieces as on
+/// one thread: the same file, line and event, the same place in the output.
+#[test]
+fn weight_ids_given_twice_and_names_hepmc2_cannot_hold_fail_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let twice = edited_lhe(|e, block| {
+        // 'a' is new at event 250 (the names grow there) and given twice
+        let ids = if e == 250 { "b a a" } else { "b" };
+        let wgts: String = ids
+            .split(' ')
+            .map(|id| format!("<wgt id='{id}'> {e} </wgt>\n"))
+            .collect();
+        block.replace("</event>\n", &format!("<rwgt>\n{wgts}</rwgt>\n</event>\n"))
+    });
+    let line = twice[..twice.find("<wgt id='a'>").unwrap()]
+        .matches('\n')
+        .count()
+        + 2;
+    let path = dir.path().join("twice.lhe");
+    std::fs::write(&path, &twice).unwrap();
+    let input = path.to_str().unwrap().to_string();
+    let quote = edited_lhe(|e, block| {
+        if e >= 250 {
+            block.replace(
+                "</event>\n",
+                "<rwgt>\n<wgt id='mu\"R'> 1 </wgt>\n</rwgt>\n</event>\n",
+            )
+        } else {
+            block.to_string()
+        }
+    });
+    let quote_path = dir.path().join("quote.lhe");
+    std::fs::write(&quote_path, &quote).unwrap();
+    let quote_input = quote_path.to_str().unwrap().to_string();
+    for skip in [0, 3] {
+        for to in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
+            let opts = ConvertOptions {
+                to: Some(to),
+                skip,
+                ..Default::default()
+            };
+            let e = convert_in_pieces(dir.path(), std::slice::from_ref(&input), "out", &opts)
+                .unwrap_err();
+            let want = format!(
+                "{input}:{line} (event 250): the weight id 'a' is given twice in this event"
+            );
+            assert!(e.contains(&want), "{e}\nexpected {want}");
+        }
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC2),
+            skip,
+            ..Default::default()
+        };
+        let e = convert_in_pieces(dir.path(), std::slice::from_ref(&quote_input), "out", &opts)
+            .unwrap_err();
+        let want = format!(
+            "HepMC2 output, event {} (number 250): weight 2 of 2 is named 'mu\"R'",
+            250 - skip
+        );
+        assert!(e.contains(&want), "{e}\nexpected {want}");
+    }
+}
+
 /// Weight names that change within one input (HepMC2: an `N` line naming
 /// another weight at event 3; HepMC3: a `W` line between events 20 and 21)
 /// are bad input, named by file, line and event (exit 2), the same in

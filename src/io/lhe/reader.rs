@@ -28,7 +28,9 @@
 //!
 //! **Weights.** `RunInfo.weight_names[0]` is `"Weight"` (XWGTUP), followed by the ids declared in
 //! `<initrwgt>`, in declaration order. `<rwgt><wgt id=..>` values are placed by id (one per line
-//! or all on one line). A positional `<weights>` block is named by the declared ids when its count
+//! or all on one line; an id given twice in one event, also through a `<weights>` value named
+//! `weights_<k>`, is an error: one of its values would be lost). A positional `<weights>` block
+//! is named by the declared ids when its count
 //! equals the number of declared ids and the event has no `<rwgt>` (POWHEG/Sherpa style), otherwise
 //! its values are named `weights_1`, `weights_2`, .. An id or name not seen before is appended to
 //! `RunInfo.weight_names` when first met (the run info grows while reading). Every event has one
@@ -161,6 +163,11 @@ struct State {
     positional_slots: Vec<u32>,
     /// The slot expected for the next `<wgt>` (ids usually come in declaration order).
     next_guess: usize,
+    /// Per weight slot: the [`State::serial`] of the last event whose `<rwgt>` gave it a
+    /// value, so that an id given twice in one event is found without a search.
+    given: Vec<u64>,
+    /// Counts the events this state read (from 1; 0 in `given` is never an event).
+    serial: u64,
     cross_section: Option<CrossSection>,
     beams: [Particle; 2],
     events: u64,
@@ -257,6 +264,8 @@ impl<R: BufRead> Reader<R> {
                 declared,
                 positional_slots: Vec::new(),
                 next_guess: 1,
+                given: Vec::new(),
+                serial: 0,
                 cross_section,
                 beams,
                 events: 0,
@@ -564,6 +573,7 @@ impl<R: BufRead> Reader<R> {
         event.weights.push(head.xwgtup);
         event.weights.resize(run.weight_names.len(), f64::NAN);
         state.next_guess = 1;
+        state.serial += 1;
         state.positional.clear();
 
         // Trailer lines up to </event>.
@@ -687,7 +697,9 @@ impl<R: BufRead> Reader<R> {
             )));
         }
 
-        state.place_positional(run, event, extra);
+        if let Err(message) = state.place_positional(run, event, extra) {
+            return Err(lines.error(format!("event {n_event} (from line {start}): {message}")));
+        }
         if let Err(m) = state.build_graph(event, extra) {
             return Err(Error::Parse {
                 pos: crate::error::Position {
@@ -850,6 +862,7 @@ impl State {
             // The usual form, `<wgt id='ID'> VALUE </wgt>`, in one pass.
             if let Some((id, value, used)) = simple_wgt(r) {
                 let slot = self.slot_for_id(id, run, &mut event.weights);
+                self.mark_given(slot, id)?;
                 if let Some(w) = event.weights.get_mut(slot) {
                     *w = value;
                 }
@@ -881,6 +894,7 @@ impl State {
                 )
             })?;
             let slot = self.slot_for_id(id, run, &mut event.weights);
+            self.mark_given(slot, id)?;
             if let Some(w) = event.weights.get_mut(slot) {
                 *w = value;
             }
@@ -919,6 +933,24 @@ impl State {
         slot
     }
 
+    /// Note that this event's `<rwgt>` gives weight `slot` (of id `id`) its value: an error
+    /// when it gave one already. An event holds one value per weight, and taking the last
+    /// would lose the first without a word (LHE output wrote the last one twice).
+    #[inline]
+    fn mark_given(&mut self, slot: usize, id: &[u8]) -> std::result::Result<(), String> {
+        if self.given.len() <= slot {
+            self.given.resize(slot + 1, 0);
+        }
+        if self.given[slot] == self.serial {
+            return Err(format!(
+                "the weight id '{}' is given twice in this event (<wgt id> must be unique in an event: one of the two values would be lost)",
+                show(id)
+            ));
+        }
+        self.given[slot] = self.serial;
+        Ok(())
+    }
+
     /// Collect the numbers of a `<weights>` block in `s`; the offset after `</weights>` when it closes.
     fn weights_items(&mut self, s: &[u8]) -> std::result::Result<Option<usize>, String> {
         let close = memchr::memchr_iter(b'<', s).find(|&i| s[i..].starts_with(b"</weights"));
@@ -937,16 +969,17 @@ impl State {
         Ok(end)
     }
 
-    /// Give the positional `<weights>` values their slots (see the module documentation).
+    /// Give the positional `<weights>` values their slots (see the module documentation);
+    /// an error when one's name, `weights_<k>`, is an id this event's `<rwgt>` gave.
     fn place_positional(
         &mut self,
         run: &mut RunInfo,
         event: &mut Event,
         extra: &mut LheEventExtra,
-    ) {
+    ) -> std::result::Result<(), String> {
         let layout = &mut extra.weight_layout;
         if !layout.has_weights_tag {
-            return;
+            return Ok(());
         }
         let n = self.positional.len();
         if !layout.has_rwgt && n == self.declared && n > 0 {
@@ -954,7 +987,7 @@ impl State {
                 event.weights[k + 1] = v;
                 layout.weights_tag.push(k as u32 + 1);
             }
-            return;
+            return Ok(());
         }
         for (k, &v) in self.positional.iter().enumerate() {
             if self.positional_slots.len() <= k {
@@ -971,12 +1004,20 @@ impl State {
                 self.positional_slots.push(slot);
             }
             let slot = self.positional_slots[k] as usize;
+            if self.given.get(slot) == Some(&self.serial) {
+                return Err(format!(
+                    "value {} of <weights> is the weight 'weights_{}', which this event's <rwgt> gives too (one of the two values would be lost)",
+                    k + 1,
+                    k + 1
+                ));
+            }
             if event.weights.len() < run.weight_names.len() {
                 event.weights.resize(run.weight_names.len(), f64::NAN);
             }
             event.weights[slot] = v;
             layout.weights_tag.push(slot as u32);
         }
+        Ok(())
     }
 
     /// Beam vertices, then one vertex per mother range (see the module documentation).
