@@ -801,8 +801,101 @@ fn model_numbers() {
         0.7105 * 20f64.sqrt(),
         1e-15
     ));
+    // below two pion masses no pions fit the budget: none, as the generator radiates
+    assert_eq!(pion_multiplicity(0.26), (0.0, 0.0));
+    assert!(close(
+        pion_multiplicity(0.27).0,
+        2.00673 * 0.27 + 0.62578,
+        1e-15
+    ));
     let p = ModelPoint::new(1500.0, 10.0, 450.0, 0.2);
     assert!(close(p.e_pi, 90.0, 1e-15) && close(p.n_pions, 2.00673 * 90.0 + 0.62578, 1e-15));
+}
+
+/// `model` says where its formulas stop holding instead of printing what reads as numbers:
+/// a mass at or below the Landau pole of the one-loop alpha_s (alpha_s = nan) is a usage
+/// error; a pion budget below two pion masses gives no pions (the formula said 0.93 for
+/// E_pi = 0.15 GeV, where quirk-merge radiates none), with a warning; a budget where the
+/// formula is rough, m <= Lambda' (alpha_D = nan) and m below m_c are warnings on stderr.
+#[test]
+fn binary_model_warns_where_its_formulas_stop_holding() {
+    let model = |args: &[&str]| {
+        let out = bin()
+            .arg("model")
+            .args(args)
+            .args(["--csv", "-"])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        (out.status.code(), text, err)
+    };
+    for m in ["0.05", "0.1425"] {
+        let (code, text, err) = model(&["--masses", &format!("1000,{m}"), "--lambdas", "10"]);
+        assert_eq!(code, Some(1), "{m}: {err}");
+        assert_eq!(
+            err,
+            format!("quirk-observe: --masses must be above the Landau pole of the one-loop alpha_s, 0.1425 GeV (alpha_s has no value below it), found {m}\n")
+        );
+        assert!(text.is_empty(), "{text}");
+    }
+    let column = |text: &str, name: &str| -> Vec<String> {
+        let mut lines = text.lines();
+        let k = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == name)
+            .unwrap();
+        lines
+            .map(|l| l.split(',').nth(k).unwrap().to_string())
+            .collect()
+    };
+    // E_pi = 0.15 GeV: no pions; 0.6 GeV: the formula, rough
+    let (code, text, err) = model(&[
+        "--masses",
+        "1000",
+        "--lambdas",
+        "10",
+        "--efrac",
+        "0.0005,0.002",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(column(&text, "n_pions"), ["0.0", "1.829818"]);
+    assert_eq!(column(&text, "n_charged")[0], "0.0");
+    assert_eq!(
+        err,
+        "quirk-observe: warning: E_pi = 0.15 GeV (m = 1000 GeV, E_frac = 5.000e-4) is less than two pion masses (0.27 GeV): no pions are radiated, n_pions is 0\n\
+         quirk-observe: warning: E_pi = 0.6 GeV (m = 1000 GeV, E_frac = 0.002): n_pions = 2.00673 E_pi + 0.62578 holds for E_pi >= 1.5 GeV; below, it is rough (quirk-merge radiates at least two pions: 2.04 on average at 0.5 GeV, against 1.63)\n"
+    );
+    // the paper's points: no warning
+    let (code, _, err) = model(&[
+        "--masses",
+        "750,1500",
+        "--lambdas",
+        "10,100",
+        "--efrac",
+        "0.2,1",
+    ]);
+    assert_eq!((code, err.as_str()), (Some(0), ""));
+    // m <= Lambda' (alpha_D has no value), once for both E_frac; m below m_c
+    let (code, text, err) = model(&["--masses", "5,0.5", "--lambdas", "10,0.01", "--efrac", "1"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(column(&text, "alpha_d")[0], "nan");
+    assert_eq!(
+        err.matches("warning: m = 5 GeV is not above Lambda' = 10 GeV: alpha_D(m) has no value (nan in the table)").count(),
+        1,
+        "{err}"
+    );
+    assert!(
+        err.contains("warning: m = 0.5 GeV is below m_c = 1.27 GeV: alpha_s(m) = 0.5562 is the one-loop running near its Landau pole (0.1425 GeV), not a perturbative coupling\n"),
+        "{err}"
+    );
+    assert!(
+        !column(&text, "alpha_s").iter().any(|a| a == "nan"),
+        "{text}"
+    );
+    assert!(!column(&text, "br_jj").iter().any(|a| a == "nan"), "{text}");
 }
 
 /// quirk-observe reads every Delphes-like fixture as what it is, with all its

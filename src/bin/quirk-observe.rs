@@ -13,7 +13,9 @@ use quirk_merge::observe::analysis::{
     self, PlotConfig, PlotCuts, SampleSpec, SelectConfig, SignalSpec,
 };
 use quirk_merge::observe::csv::{ObservablesReader, ObservablesWriter};
-use quirk_merge::observe::model::{table_csv, table_text, ModelPoint};
+use quirk_merge::observe::model::{
+    alpha_s, landau_pole, model_warnings, table_csv, table_text, ModelPoint,
+};
 use quirk_merge::observe::plot::{csv_rows, svg, CSV_HEADER};
 use quirk_merge::observe::{
     source, AntiKt, EventInputs, EventSource, Observable, Observables, ObserveOptions, Observer,
@@ -816,6 +818,18 @@ fn model(c: ModelCmd) -> Result<()> {
         check_number("--ekin", e, Bounds::NonNegative, "GeV")?;
     }
     check_number("--ekin-over-m", c.ekin_over_m, Bounds::NonNegative, "")?;
+    // alpha_s has no value at and below its one-loop Landau pole: the model (Br(jj)) is
+    // undefined there, and a row of nan would read as numbers
+    let pole = landau_pole();
+    if let Some(&m) = c
+        .masses
+        .iter()
+        .find(|&&m| m <= pole || !alpha_s(m).is_finite())
+    {
+        return Err(Error::Usage(format!(
+            "--masses must be above the Landau pole of the one-loop alpha_s, {pole:.4} GeV (alpha_s has no value below it), found {m}"
+        )));
+    }
     let mut points = Vec::new();
     for &m in &c.masses {
         for &l in &c.lambdas {
@@ -825,6 +839,9 @@ fn model(c: ModelCmd) -> Result<()> {
             }
         }
     }
+    for warning in model_warnings(&points) {
+        cli::stderr_line(format_args!("quirk-observe: warning: {warning}"));
+    }
     match c.csv.as_deref() {
         Some(path) => write_text(path, &table_csv(&points)),
         None => {
@@ -832,7 +849,7 @@ fn model(c: ModelCmd) -> Result<()> {
             text.push_str(
                 "\nalpha_s: one loop from alpha_s(m_Z) = 0.118, n_f = 5 up to m_t = 172.69 GeV, 6 above; \
                  alpha_D: 1/alpha_D(mu) = (11/(2 pi)) ln(mu/Lambda'), both at mu = m.\n\
-                 glueballs closed (6 Lambda' > m): Br(jj) = 1. N_pions = 2.00673 E_pi/GeV + 0.62578, E_pi = E_frac E_kin.\n",
+                 glueballs closed (6 Lambda' > m): Br(jj) = 1. N_pions = 2.00673 E_pi/GeV + 0.62578, E_pi = E_frac E_kin (0 below two pion masses).\n",
             );
             write_text("-", &text)
         }

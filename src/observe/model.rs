@@ -18,7 +18,16 @@
 //!   and pi0 (`<E>` = 0.498323 GeV); physics.md's 2.003 E_pi + 0.625 and 0.708 take
 //!   `<E>` of the charged pion alone (0.2% fewer pions). `tests/radiation.rs` checks
 //!   these numbers against the generator's samplers.
+//!
+//! Where the formulas stop holding, [`model_warnings`] says so: below two pion masses of
+//! budget (`E_pi < 2 m(pi0)` = 0.27 GeV) no pions can be radiated (none is what the generator
+//! gives, and [`pion_multiplicity`] then gives 0, not the formula's 0.63); below
+//! [`MULTIPLICITY_FORMULA_FROM`] the formula is rough (the generator radiates at least two
+//! pions); alpha_s below `m_c` is the one-loop running near its Landau pole
+//! ([`landau_pole`], 0.1425 GeV), at and below which it has no value at all (the binary
+//! refuses such masses); alpha_D has none for `m <= Lambda'`.
 
+use crate::pdg::PI0_MASS;
 use std::f64::consts::PI;
 
 /// alpha_s at the Z mass.
@@ -75,6 +84,20 @@ pub fn alpha_s(mu: f64) -> f64 {
     }
 }
 
+/// The scale in GeV where the one-loop alpha_s of [`alpha_s`] (n_f = 3 below `m_c`) has its
+/// Landau pole, 1/alpha_s = 0: 0.1425 GeV. At and below it alpha_s has no value (NaN).
+///
+/// ```
+/// use quirk_merge::observe::model::{alpha_s, landau_pole};
+/// assert!((landau_pole() - 0.142505).abs() < 1e-6);
+/// assert!(alpha_s(landau_pole() * 0.999).is_nan() && alpha_s(landau_pole() * 1.001) > 10.0);
+/// ```
+pub fn landau_pole() -> f64 {
+    let at_b = run_inverse(1.0 / ALPHA_S_MZ, M_Z, M_B, 5.0);
+    let at_c = run_inverse(at_b, M_B, M_C, 4.0);
+    M_C * (-at_c * 2.0 * PI / b0(3.0)).exp()
+}
+
 /// alpha_D(mu) of pure SU(3) with confinement scale `lambda`; NaN for mu <= lambda.
 pub fn alpha_dark(mu: f64, lambda: f64) -> f64 {
     if !(mu > lambda && lambda > 0.0) {
@@ -106,12 +129,81 @@ pub fn br_jj(mass: f64, lambda: f64) -> f64 {
     a * a / (a * a + d * d)
 }
 
-/// Expected number of pions and its spread for a pion energy budget `e_pi` (GeV).
+/// The pion budget in GeV from which the multiplicity formula of [`pion_multiplicity`] is
+/// within 0.1% of the generator's mean (measured: 0.02% at 1.5 GeV, 2% at 1 GeV, 20% at
+/// 0.5 GeV, where the generator's at least two pions give 2.04 against the formula's 1.63).
+pub const MULTIPLICITY_FORMULA_FROM: f64 = 1.5;
+
+/// Expected number of pions and its spread for a pion energy budget `e_pi` (GeV): the
+/// large-budget formula (see the module documentation), and 0 below two pi0 masses, where
+/// no pair of pions fits the budget and the generator radiates none (the formula would say
+/// 0.63 pions for a budget of 1 MeV).
 pub fn pion_multiplicity(e_pi: f64) -> (f64, f64) {
-    if e_pi <= 0.0 {
+    if e_pi < 2.0 * PI0_MASS {
         return (0.0, 0.0);
     }
     (2.00673 * e_pi + 0.62578, 0.71050 * e_pi.sqrt())
+}
+
+/// What a model table's numbers do not say by themselves, one line each, without repeats (in
+/// the order of the points): a mass below `m_c` (alpha_s from one-loop running near its Landau
+/// pole), `m <= Lambda'` (alpha_D has no value: the `nan` of the table), a pion budget too
+/// small for two pions (no pions) or below [`MULTIPLICITY_FORMULA_FROM`] (the multiplicity
+/// only rough). Masses at or below [`landau_pole`] have no alpha_s at all and are refused
+/// by the binary before this.
+pub fn model_warnings(points: &[ModelPoint]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut push = |w: String| {
+        if !out.contains(&w) {
+            out.push(w);
+        }
+    };
+    for p in points {
+        let m = short(p.mass);
+        if p.mass < M_C {
+            push(format!(
+                "m = {m} GeV is below m_c = {M_C} GeV: alpha_s(m) = {} is the one-loop running near its Landau pole ({} GeV), not a perturbative coupling",
+                short(p.alpha_s),
+                short(landau_pole())
+            ));
+        }
+        if p.alpha_d.is_nan() {
+            push(format!(
+                "m = {m} GeV is not above Lambda' = {} GeV: alpha_D(m) has no value (nan in the table), the dark force confines at m; the glueball channel is closed and Br(jj) = 1",
+                short(p.lambda)
+            ));
+        }
+        let at = format!(
+            "E_pi = {} GeV (m = {m} GeV, E_frac = {})",
+            short(p.e_pi),
+            short(p.efrac)
+        );
+        if p.e_pi > 0.0 && p.e_pi < 2.0 * PI0_MASS {
+            push(format!(
+                "{at} is less than two pion masses ({} GeV): no pions are radiated, n_pions is 0",
+                short(2.0 * PI0_MASS)
+            ));
+        } else if p.e_pi > 0.0 && p.e_pi < MULTIPLICITY_FORMULA_FROM {
+            push(format!(
+                "{at}: n_pions = 2.00673 E_pi + 0.62578 holds for E_pi >= {MULTIPLICITY_FORMULA_FROM} GeV; below, it is rough (quirk-merge radiates at least two pions: 2.04 on average at 0.5 GeV, against 1.63)"
+            ));
+        }
+    }
+    out
+}
+
+/// A number as a warning shows it: 4 significant digits at most, without trailing zeros.
+fn short(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 {
+        return format!("{x:.3e}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// One row of the model table.
