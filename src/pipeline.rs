@@ -96,15 +96,34 @@ impl JetsSource {
 
     /// The jets event that belongs to production position `index` (index
     /// modulo the file's event count when recycling), with its 1-based
-    /// position in the jets file.
-    fn event_with_position(&mut self, index: u64) -> Result<(Arc<Event>, u64)> {
-        let event = self.event_for(index)?;
+    /// position in the jets file. `production` names the production event
+    /// (as [`event_at`]) for the error when the jets file has none for it.
+    fn event_with_position(
+        &mut self,
+        index: u64,
+        production: &dyn Fn() -> String,
+    ) -> Result<(Arc<Event>, u64)> {
+        let event = self.event_for(index, production)?;
         Ok((event, self.position_of(index)))
+    }
+
+    /// A jets file that ends before the event a production event needs is bad input (exit 2),
+    /// not a usage error: the two files do not fit together, whatever the flags. Named by the
+    /// jets file alone (no line or event: the event is the one it lacks).
+    fn input_error(&self, message: String) -> Error {
+        Error::Parse {
+            pos: crate::error::Position {
+                source: self.path.as_str().into(),
+                line: 0,
+                event: 0,
+            },
+            message,
+        }
     }
 
     /// The jets event that belongs to production position `index` (index
     /// modulo the file's event count when recycling).
-    fn event_for(&mut self, index: u64) -> Result<Arc<Event>> {
+    fn event_for(&mut self, index: u64, production: &dyn Fn() -> String) -> Result<Arc<Event>> {
         let target = match self.count {
             Some(n) if n > 0 => index % n,
             _ => index,
@@ -130,21 +149,23 @@ impl JetsSource {
         loop {
             if !self.reader.read_event(&mut ev)? {
                 if self.position == 0 {
-                    return Err(Error::Usage(format!(
-                        "{}: the jets file holds no events",
-                        self.path
+                    return Err(self.input_error(format!(
+                        "the jets file holds no events, and production event {} needs one",
+                        production()
                     )));
                 }
                 if !self.recycle {
-                    return Err(Error::Usage(format!(
-                        "{}: the jets file ran out after {} events (give --recycle-jets to reuse them, or more jets events)",
-                        self.path, self.position
+                    return Err(self.input_error(format!(
+                        "the jets file ran out: it has {} events, and production event {} needs jets event {}; give --recycle-jets to reuse the jets events, or a jets file with more events",
+                        self.position,
+                        production(),
+                        target + 1
                     )));
                 }
                 if self.count.is_none() {
                     self.count = Some(self.position);
                 }
-                return self.event_for(index);
+                return self.event_for(index, production);
             }
             self.position += 1;
             let is_target = self.position - 1 == target;
@@ -338,7 +359,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
         stats.events_in += 1;
         let context = event_context(job, i, prod.number);
         let jets_event = match jets.as_mut() {
-            Some(j) => Some(j.event_with_position(i)?),
+            Some(j) => Some(j.event_with_position(i, &|| event_context(job, i, prod.number))?),
             None => None,
         };
         let merged = to_gev_mm(&mut prod, &context).and_then(|()| {
@@ -427,7 +448,9 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                     }
                     processed += 1;
                     let jets_event = match jets.as_mut() {
-                        Some(j) => Some(j.event_with_position(i)?),
+                        Some(j) => {
+                            Some(j.event_with_position(i, &|| event_context(job, i, prod.number))?)
+                        }
                         None => None,
                     };
                     if run.as_deref().is_none_or(|r| grew(r, reader.run_info())) {
@@ -1303,7 +1326,19 @@ pub(crate) mod ordered {
                             Some(ev)
                         })
                         .unwrap_or_default();
-                    let item = match source(recycled)? {
+                    let next = match source(recycled) {
+                        Ok(next) => next,
+                        Err(e) => {
+                            // what was read before the error is processed first, as one
+                            // thread processes it: an error of an earlier event (a merge
+                            // that fails, a line too long) is the one reported, not this
+                            if !items.is_empty() && !shared.stopped() {
+                                hand_out(std::mem::take(&mut items), None, seq, &mut local);
+                            }
+                            return Err(e);
+                        }
+                    };
+                    let item = match next {
                         None => break,
                         Some(Source::Item(item)) => item,
                         Some(other) => {
@@ -1349,14 +1384,10 @@ pub(crate) mod ordered {
                 }
                 Ok(seq)
             })();
-            if read_result.is_err() {
-                shared.stop.store(true, Ordering::Relaxed);
-            }
-            // What is still queued: this thread helps until the queue is empty.
+            // What is still queued: this thread helps until the queue is empty. Also after a
+            // read error: the batches before it may hold an earlier error, which wins (below).
             drop(work_tx);
-            if read_result.is_ok() {
-                shared.work(&queue, &mut local);
-            }
+            shared.work(&queue, &mut local);
             for w in workers {
                 if w.join().is_err() {
                     shared.fail(Error::Usage("internal: a worker thread panicked".into()));
@@ -1367,6 +1398,8 @@ pub(crate) mod ordered {
             let mut c = commit
                 .lock()
                 .map_err(|_| Error::Usage("internal: the writer panicked".into()))?;
+            // the first error in input order: an event's, committed in order, comes before
+            // a read error, which is met only after every event handed out
             if let Some(e) = c.error.take() {
                 return Err(e);
             }

@@ -1619,6 +1619,81 @@ fn a_jets_event_error_names_the_jets_file_and_event() {
     }
 }
 
+/// A jets file with fewer events than the production file (without --recycle-jets) is bad
+/// input, exit 2 (it was a usage error, exit 1): the message names the jets file, its number
+/// of events and the production event left without one, and gives the way out. A jets file
+/// with no event at all, likewise. The same on one thread and on two.
+#[test]
+fn a_jets_file_that_runs_out_is_bad_input_naming_both_files() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(6, &[]));
+    let good = (101, 35, 2000.0, false);
+    let jets = file(dir.path(), "jets.hepmc3", jets_hepmc3(&[good, good, good]));
+    let none = file(dir.path(), "none.hepmc3", jets_hepmc3(&[]));
+    let (p, j, n) = (path_str(&prod), path_str(&jets), path_str(&none));
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    let cases = [
+        (
+            j,
+            format!("{j}: the jets file ran out: it has 3 events, and production event {p} (event 4, number 4) needs jets event 4; give --recycle-jets to reuse the jets events, or a jets file with more events"),
+        ),
+        (
+            n,
+            format!("{n}: the jets file holds no events, and production event {p} (event 1, number 1) needs one"),
+        ),
+    ];
+    for (jets, says) in &cases {
+        let mut first: Option<String> = None;
+        for threads in ["1", "2"] {
+            let r = run(
+                MERGE,
+                &[
+                    p,
+                    "--efrac",
+                    "0.5",
+                    "--jets",
+                    jets,
+                    "--threads",
+                    threads,
+                    "-o",
+                    o,
+                ],
+            );
+            assert_eq!(r.code, Some(2), "--threads {threads}: {}", r.stderr);
+            let last = r.stderr.lines().last().unwrap_or("");
+            assert_eq!(
+                last,
+                format!("quirk-merge: error: {says}"),
+                "--threads {threads}"
+            );
+            assert!(!out.exists(), "--threads {threads}: output left");
+            // the same messages: the detection the events before announce, then the error
+            match &first {
+                None => first = Some(r.stderr),
+                Some(f) => assert_eq!(&r.stderr, f, "--threads {threads}"),
+            }
+        }
+    }
+    // recycled, the three jets events serve all six
+    let r = run(
+        MERGE,
+        &[
+            p,
+            "--efrac",
+            "0.5",
+            "--jets",
+            j,
+            "--recycle-jets",
+            "-q",
+            "-o",
+            o,
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(read_events(&out).len(), 6);
+}
+
 /// A jets scalar heavier than E_frac E_kin allows (2080 GeV for 2m = 2000, E_kin
 /// 200-280 GeV, E_frac = 1): the pions get M - M_scalar, no particle has negative
 /// energy, the summary counts the events, --strict refuses them naming both events; a

@@ -313,6 +313,69 @@ fn recycled_jets_give_the_same_bytes_cached_or_read_again() {
     );
 }
 
+/// An error found while reading (a jets file that runs out, a truncated production file)
+/// comes after the events read before it: when one of those cannot be merged, its error is
+/// the one reported, on every thread count, as on one thread. The parallel merge stopped at
+/// the read error and reported it instead, its earlier events never merged.
+#[test]
+fn an_event_error_before_a_read_error_is_the_one_reported_on_every_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let prod = production_lhe(dir.path(), 12);
+    let text = std::fs::read_to_string(&prod).unwrap();
+    // event 3 loses its quirk pair (6 -6: no pair to detect)
+    let mut events: Vec<String> = text.split("<event>").map(str::to_string).collect();
+    events[3] = events[3]
+        .replace(" 8 1 1 2 ", " 6 1 1 2 ")
+        .replace(" -8 1 1 2 ", " -6 1 1 2 ");
+    let broken = dir.path().join("broken.lhe");
+    std::fs::write(&broken, events.join("<event>")).unwrap();
+    // ... and the file ends inside event 4; the jets file has 3 events: both read errors come
+    // while the batch of events 1-4 is read, before a worker has seen event 3
+    let joined = events.join("<event>");
+    let cut = &joined[..joined.match_indices("<event>").nth(3).unwrap().0 + 30];
+    let truncated = dir.path().join("truncated.lhe");
+    std::fs::write(&truncated, cut).unwrap();
+    let mut jets_text = String::new();
+    let mut n = 0;
+    for line in fixture_text("scalar_m2000_gg.hepmc2.gz").lines() {
+        n += usize::from(line.starts_with("E "));
+        if n <= 3 || line.starts_with("HepMC::IO_GenEvent-END") {
+            jets_text.push_str(line);
+            jets_text.push('\n');
+        }
+    }
+    let jets = dir.path().join("jets.hepmc2");
+    std::fs::write(&jets, jets_text).unwrap();
+    let out = dir.path().join("out.hepmc2");
+    for (production, with_jets) in [(&broken, true), (&truncated, false)] {
+        let mut first: Option<String> = None;
+        for threads in [1, 2, 3, 5] {
+            let mut j = job(
+                production.to_str().unwrap(),
+                out.to_str().unwrap(),
+                Format::HepMC2,
+                threads,
+                None,
+            );
+            if with_jets {
+                j.jets = Some(jets.to_str().unwrap().into());
+            }
+            let e = run_merge(&j).unwrap_err();
+            let msg = e.to_string();
+            assert_eq!(e.exit_code(), 3, "{threads} threads: {msg}");
+            assert!(
+                msg.contains("(event 3, number 3)"),
+                "{threads} threads: {msg}"
+            );
+            match &first {
+                None => first = Some(msg),
+                Some(m) => assert_eq!(&msg, m, "{threads} threads"),
+            }
+            assert!(!out.exists());
+        }
+    }
+}
+
 /// Convert `input` to `to` on one thread and on each of `threads`, asserting
 /// that every parallel output has the sequential one's bytes; the summaries
 /// (sequential, then one per thread count).
