@@ -107,6 +107,20 @@ impl ConvertSummary {
     pub fn dropped(&self) -> u64 {
         self.read - self.skipped - self.written
     }
+
+    /// The warning for a `--skip` that passes over every event of the inputs (`--skip 2000`
+    /// of 1000 events): the output has no event, and the counts alone do not say why. `None`
+    /// otherwise, also when `-n 0` stopped the reading before the end.
+    pub fn skip_past_end(&self, skip: u64) -> Option<String> {
+        if skip == 0 || self.stopped_early || self.read > skip {
+            return None;
+        }
+        Some(format!(
+            "warning: --skip {skip} passes over all {} events of the input{}: 0 events written",
+            self.read,
+            if self.inputs > 1 { "s" } else { "" }
+        ))
+    }
 }
 
 impl std::fmt::Display for ConvertSummary {

@@ -383,6 +383,9 @@ pub struct MergeStats {
     pub worst_budget: Option<EventReport>,
     /// Quirk ids found, with counts.
     pub quirk_ids: Vec<(i32, u64)>,
+    /// Events of the production file, when it was read to its end (`None` when `-n` or the
+    /// chunk's end stopped the reading first): what [`MergeStats::skip_past_end`] names.
+    pub production_events: Option<u64>,
 }
 
 /// Keep in `worst` whichever of it and `new` has the larger `key`; at equal
@@ -439,8 +442,19 @@ impl MergeStats {
         }
     }
 
+    /// The warning for a `--skip` that passes over every event of the production file
+    /// (`--skip 2000` of 1000 events): nothing is merged and the output has no event, which
+    /// the counts alone (`0 in, 0 out`) do not explain. `None` otherwise.
+    pub fn skip_past_end(&self, skip: u64) -> Option<String> {
+        let events = self.production_events.filter(|&n| skip > 0 && n <= skip)?;
+        Some(format!(
+            "warning: --skip {skip} passes over all {events} events of the production file: 0 events merged"
+        ))
+    }
+
     /// Combine the totals of two runs (chunks).
     pub fn merge(&mut self, o: &MergeStats) {
+        self.production_events = self.production_events.max(o.production_events);
         self.events_in += o.events_in;
         self.events_out += o.events_out;
         self.n_skipped += o.n_skipped;

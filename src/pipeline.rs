@@ -349,6 +349,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
             break;
         }
         if !reader.read_event(&mut prod)? {
+            stats.production_events = Some(index);
             break;
         }
         let i = index;
@@ -434,6 +435,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let mut progress = crate::cli::Progress::new(reader.size(), job.progress);
     let mut index: u64 = 0;
     let mut processed: u64 = 0;
+    let mut production_events = None;
     let mut run: Option<std::sync::Arc<RunInfo>> = None;
     let end_run = std::sync::Mutex::new(None);
     let source = |mut prod: Event| -> Result<Option<ordered::Item>> {
@@ -465,6 +467,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                         run: r,
                     }));
                 }
+                production_events = Some(index);
                 true
             };
             if at_end {
@@ -519,6 +522,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
         account,
         &end_run,
     )?;
+    stats.production_events = production_events;
     Ok(stats)
 }
 

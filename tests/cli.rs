@@ -780,7 +780,7 @@ fn convert_accounts_for_every_event_read() {
         (vec!["--strict"], "6 events read, 6 written, 0 skipped before the selection (--skip/--chunk), 0 dropped\n", 6),
         (vec!["--skip", "2", "-n", "3"], "5 events read, 3 written, 2 skipped before the selection (--skip/--chunk), 0 dropped; stopped at the end of the selection (-n/--chunk), later events not read\n", 3),
         (vec!["--chunk", "2/3", "--strict"], "4 events read, 2 written, 2 skipped before the selection (--skip/--chunk), 0 dropped; stopped at the end of the selection (-n/--chunk), later events not read\n", 2),
-        (vec!["--skip", "10"], "6 events read, 0 written, 6 skipped before the selection (--skip/--chunk), 0 dropped\n", 0),
+        (vec!["--skip", "10"], "6 events read, 0 written, 6 skipped before the selection (--skip/--chunk), 0 dropped\nquirk-convert: warning: --skip 10 passes over all 6 events of the input: 0 events written\n", 0),
     ];
     for (flags, says, n) in cases {
         let mut args = vec![p, o];
@@ -801,6 +801,63 @@ fn convert_accounts_for_every_event_read() {
     );
     let numbers: Vec<i64> = read_events(&out).iter().map(|e| e.number).collect();
     assert_eq!(numbers, [5, 6, 1, 2, 3]);
+}
+
+/// A `--skip` that passes over every event wrote an empty output without a word (quirk-merge's
+/// summary said `0 in, 0 out`): both tools warn, naming the events the input had, on any
+/// number of threads; a `--skip` inside the input, or `-n 0`, does not.
+#[test]
+fn a_skip_past_the_end_is_a_warning_in_both_tools() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(6, &[]));
+    let p = path_str(&prod);
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    for threads in ["1", "2"] {
+        for skip in ["6", "10"] {
+            let r = run(
+                MERGE,
+                &[
+                    p,
+                    "--efrac",
+                    "0.5",
+                    "--skip",
+                    skip,
+                    "--threads",
+                    threads,
+                    "-o",
+                    o,
+                ],
+            );
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(
+                r.stderr.starts_with("quirk-merge: events: 0 in, 0 out, 0 skipped\n")
+                    && r.stderr.ends_with(&format!("\nquirk-merge: warning: --skip {skip} passes over all 6 events of the production file: 0 events merged\n")),
+                "--threads {threads} --skip {skip}: {}",
+                r.stderr
+            );
+            assert!(read_events(&out).is_empty());
+            let r = run(CONVERT, &[p, o, "--skip", skip, "--threads", threads]);
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert_eq!(
+                r.stderr,
+                format!("quirk-convert: 6 events read, 0 written, 6 skipped before the selection (--skip/--chunk), 0 dropped\nquirk-convert: warning: --skip {skip} passes over all 6 events of the input: 0 events written\n"),
+                "--threads {threads} --skip {skip}"
+            );
+        }
+        for flags in [&["--skip", "5"][..], &["--skip", "10", "-n", "0"]] {
+            let mut args = vec![p, "--efrac", "0.5", "--threads", threads, "-o", o];
+            args.extend(flags);
+            let r = run(MERGE, &args);
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(!r.stderr.contains("warning"), "{flags:?}: {}", r.stderr);
+            let mut args = vec![p, o, "--threads", threads];
+            args.extend(flags);
+            let r = run(CONVERT, &args);
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(!r.stderr.contains("warning"), "{flags:?}: {}", r.stderr);
+        }
+    }
 }
 
 /// A pipe as input (`<(zcat events.lhe.gz)`), with threads: read once, as it

@@ -143,6 +143,9 @@ fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("converting into {output}"))?;
     if !args.quiet {
         cli::stderr_line(format_args!("quirk-convert: {summary}"));
+        if let Some(warning) = summary.skip_past_end(args.skip) {
+            cli::stderr_line(format_args!("quirk-convert: {warning}"));
+        }
     }
     Ok(())
 }

@@ -176,6 +176,9 @@ fn run(args: Args) -> anyhow::Result<()> {
     let stats = pipeline::run_merge(&job)?;
     if !args.quiet {
         cli::stderr_line(format_args!("quirk-merge: {stats}"));
+        if let Some(warning) = stats.skip_past_end(args.skip) {
+            cli::stderr_line(format_args!("quirk-merge: {warning}"));
+        }
     }
     Ok(())
 }
