@@ -858,7 +858,7 @@ fn convert_accounts_for_every_event_read() {
         (vec!["--strict"], "6 events read, 6 written, 0 skipped before the selection (--skip/--chunk), 0 dropped\n", 6),
         (vec!["--skip", "2", "-n", "3"], "5 events read, 3 written, 2 skipped before the selection (--skip/--chunk), 0 dropped; stopped at the end of the selection (-n/--chunk), later events not read\n", 3),
         (vec!["--chunk", "2/3", "--strict"], "4 events read, 2 written, 2 skipped before the selection (--skip/--chunk), 0 dropped; stopped at the end of the selection (-n/--chunk), later events not read\n", 2),
-        (vec!["--skip", "10"], "6 events read, 0 written, 6 skipped before the selection (--skip/--chunk), 0 dropped\n", 0),
+        (vec!["--skip", "10"], "6 events read, 0 written, 6 skipped before the selection (--skip/--chunk), 0 dropped\nquirk-convert: warning: --skip 10 passes over all 6 events of the input: 0 events written\n", 0),
     ];
     for (flags, says, n) in cases {
         let mut args = vec![p, o];
@@ -879,6 +879,63 @@ fn convert_accounts_for_every_event_read() {
     );
     let numbers: Vec<i64> = read_events(&out).iter().map(|e| e.number).collect();
     assert_eq!(numbers, [5, 6, 1, 2, 3]);
+}
+
+/// A `--skip` that passes over every event wrote an empty output without a word (quirk-merge's
+/// summary said `0 in, 0 out`): both tools warn, naming the events the input had, on any
+/// number of threads; a `--skip` inside the input, or `-n 0`, does not.
+#[test]
+fn a_skip_past_the_end_is_a_warning_in_both_tools() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(6, &[]));
+    let p = path_str(&prod);
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    for threads in ["1", "2"] {
+        for skip in ["6", "10"] {
+            let r = run(
+                MERGE,
+                &[
+                    p,
+                    "--efrac",
+                    "0.5",
+                    "--skip",
+                    skip,
+                    "--threads",
+                    threads,
+                    "-o",
+                    o,
+                ],
+            );
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(
+                r.stderr.starts_with("quirk-merge: events: 0 in, 0 out, 0 skipped\n")
+                    && r.stderr.ends_with(&format!("\nquirk-merge: warning: --skip {skip} passes over all 6 events of the production file: 0 events merged\n")),
+                "--threads {threads} --skip {skip}: {}",
+                r.stderr
+            );
+            assert!(read_events(&out).is_empty());
+            let r = run(CONVERT, &[p, o, "--skip", skip, "--threads", threads]);
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert_eq!(
+                r.stderr,
+                format!("quirk-convert: 6 events read, 0 written, 6 skipped before the selection (--skip/--chunk), 0 dropped\nquirk-convert: warning: --skip {skip} passes over all 6 events of the input: 0 events written\n"),
+                "--threads {threads} --skip {skip}"
+            );
+        }
+        for flags in [&["--skip", "5"][..], &["--skip", "10", "-n", "0"]] {
+            let mut args = vec![p, "--efrac", "0.5", "--threads", threads, "-o", o];
+            args.extend(flags);
+            let r = run(MERGE, &args);
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(!r.stderr.contains("warning"), "{flags:?}: {}", r.stderr);
+            let mut args = vec![p, o, "--threads", threads];
+            args.extend(flags);
+            let r = run(CONVERT, &args);
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(!r.stderr.contains("warning"), "{flags:?}: {}", r.stderr);
+        }
+    }
 }
 
 /// A pipe as input (`<(zcat events.lhe.gz)`), with threads: read once, as it
@@ -1695,6 +1752,81 @@ fn a_jets_event_error_names_the_jets_file_and_event() {
             r.stderr
         );
     }
+}
+
+/// A jets file with fewer events than the production file (without --recycle-jets) is bad
+/// input, exit 2 (it was a usage error, exit 1): the message names the jets file, its number
+/// of events and the production event left without one, and gives the way out. A jets file
+/// with no event at all, likewise. The same on one thread and on two.
+#[test]
+fn a_jets_file_that_runs_out_is_bad_input_naming_both_files() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(6, &[]));
+    let good = (101, 35, 2000.0, false);
+    let jets = file(dir.path(), "jets.hepmc3", jets_hepmc3(&[good, good, good]));
+    let none = file(dir.path(), "none.hepmc3", jets_hepmc3(&[]));
+    let (p, j, n) = (path_str(&prod), path_str(&jets), path_str(&none));
+    let out = dir.path().join("out.hepmc2");
+    let o = path_str(&out);
+    let cases = [
+        (
+            j,
+            format!("{j}: the jets file ran out: it has 3 events, and production event {p} (event 4, number 4) needs jets event 4; give --recycle-jets to reuse the jets events, or a jets file with more events"),
+        ),
+        (
+            n,
+            format!("{n}: the jets file holds no events, and production event {p} (event 1, number 1) needs one"),
+        ),
+    ];
+    for (jets, says) in &cases {
+        let mut first: Option<String> = None;
+        for threads in ["1", "2"] {
+            let r = run(
+                MERGE,
+                &[
+                    p,
+                    "--efrac",
+                    "0.5",
+                    "--jets",
+                    jets,
+                    "--threads",
+                    threads,
+                    "-o",
+                    o,
+                ],
+            );
+            assert_eq!(r.code, Some(2), "--threads {threads}: {}", r.stderr);
+            let last = r.stderr.lines().last().unwrap_or("");
+            assert_eq!(
+                last,
+                format!("quirk-merge: error: {says}"),
+                "--threads {threads}"
+            );
+            assert!(!out.exists(), "--threads {threads}: output left");
+            // the same messages: the detection the events before announce, then the error
+            match &first {
+                None => first = Some(r.stderr),
+                Some(f) => assert_eq!(&r.stderr, f, "--threads {threads}"),
+            }
+        }
+    }
+    // recycled, the three jets events serve all six
+    let r = run(
+        MERGE,
+        &[
+            p,
+            "--efrac",
+            "0.5",
+            "--jets",
+            j,
+            "--recycle-jets",
+            "-q",
+            "-o",
+            o,
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(read_events(&out).len(), 6);
 }
 
 /// A jets scalar heavier than E_frac E_kin allows (2080 GeV for 2m = 2000, E_kin
