@@ -25,6 +25,9 @@ pub struct ConvertOptions {
     pub chunk: Option<(u64, u64)>,
     /// Number the written events 1, 2, ... (for joins of independent runs whose numbers repeat).
     pub renumber: bool,
+    /// Join inputs whose first event number is not above the last of the input
+    /// before (independent runs, each numbered from 1); refused otherwise.
+    pub any_order: bool,
     /// Threads in all: parsing (HepMC2, HepMC3 and LHE files, without `max_events`), formatting and compression (the bytes do not depend on it).
     pub threads: usize,
     /// Fail when an event read inside the selection was not written (the
@@ -171,7 +174,8 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
     };
     let mut run: Option<RunInfo> = None;
     let mut processes = join.processes.clone();
-    'inputs: for path in inputs {
+    let mut last_number = None;
+    'inputs: for (k, path) in inputs.iter().enumerate() {
         let mut reader = join.open(path)?;
         summary.inputs += 1;
         loop {
@@ -186,6 +190,8 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
                 break;
             }
             summary.read += 1;
+            let numbered = reader.format() != Format::Lhe;
+            check_join_order(inputs, k, event.number, numbered, opts, &mut last_number)?;
             if summary.read > opts.skip && processes.is_none() {
                 processes = Some(reader.run_info().processes.clone());
             }
@@ -245,6 +251,46 @@ fn prepare_event(event: &mut Event, combined_xs: Option<(f64, f64)>, renumber: b
     }
 }
 
+/// A join takes the chunks of one run in order, each once: the first event
+/// number of an input must be above the last one read before it (`last`, the
+/// number and its input), else chunks were given out of order (a shell glob
+/// sorts chunk_10 before chunk_2) or twice, and would be joined silently into
+/// a file numbered `1 2 19 .. 24 3 ..`. Numbers inside one input are not
+/// checked (HepMC allows any), nor those of LHE (`numbered` false: it has
+/// none, its events are numbered by position); `--any-order` is for
+/// independent runs whose numbering restarts. The wording is that of
+/// `quirk-observe join`.
+fn check_join_order(
+    inputs: &[String],
+    input: usize,
+    number: i64,
+    numbered: bool,
+    opts: &ConvertOptions,
+    last: &mut Option<(i64, usize)>,
+) -> Result<()> {
+    if !numbered {
+        *last = None;
+        return Ok(());
+    }
+    if let Some((previous, k)) = *last {
+        if k != input && number <= previous && !opts.any_order {
+            return Err(Error::Parse {
+                pos: crate::error::Position {
+                    source: inputs[input].as_str().into(),
+                    line: 0,
+                    event: 1,
+                },
+                message: format!(
+                    "event number {number} after event {previous}, the last of {}: a join takes the chunks of one run in order (1/N .. N/N), each once: give them in order (e.g. `ls chunk_* | sort -V`), or --any-order if these are independent runs whose event numbers restart",
+                    inputs[k]
+                ),
+            });
+        }
+    }
+    *last = Some((number, input));
+    Ok(())
+}
+
 /// With `--strict`, every event read must be written or skipped by the selection.
 fn check_accounting(summary: &ConvertSummary, opts: &ConvertOptions) -> Result<()> {
     if opts.strict && summary.dropped() > 0 {
@@ -292,6 +338,7 @@ fn convert_parallel(
     let mut current: Option<Arc<RunInfo>> = None;
     let end_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
     let mut input_index = 0usize;
+    let mut last_number = None;
     let mut reader: Option<io::AnyReader> = None;
     let spec = ordered::OutputSpec {
         path: output,
@@ -339,6 +386,15 @@ fn convert_parallel(
                 continue;
             }
             summary.read += 1;
+            let numbered = r.format() != Format::Lhe;
+            check_join_order(
+                inputs,
+                input_index,
+                event.number,
+                numbered,
+                opts,
+                &mut last_number,
+            )?;
             if summary.read > opts.skip && processes.is_none() {
                 processes = Some(r.run_info().processes.clone());
             }

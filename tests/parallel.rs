@@ -809,8 +809,10 @@ fn convert_in_pieces_is_the_sequential_conversion() {
         (vec![commented.clone()], Format::Lhe, 300),
     ] {
         for opts in [&plain, &skip_renumber] {
+            // (a file joined to itself: its numbers restart)
             let opts = ConvertOptions {
                 to: Some(to),
+                any_order: inputs.len() > 1,
                 ..opts.clone()
             };
             let s = convert_in_pieces(dir.path(), &inputs, "out", &opts)
@@ -883,9 +885,11 @@ fn joins_write_the_run_of_one_thread() {
     ] {
         for to in [Format::Lhe, Format::HepMC3] {
             for skip in [0, 3, events, events + 3, 2 * events] {
+                // (the same file twice: its numbers restart)
                 let opts = ConvertOptions {
                     to: Some(to),
                     skip,
+                    any_order: true,
                     ..Default::default()
                 };
                 let s = convert_in_pieces_of(dir.path(), &inputs, "out", &opts, &[2], &[1, 700, 0])
@@ -897,6 +901,7 @@ fn joins_write_the_run_of_one_thread() {
     // the <init> of the HepMC2 join is that of its first input alone
     let lhe_opts = ConvertOptions {
         to: Some(Format::Lhe),
+        any_order: true,
         ..Default::default()
     };
     let alone = dir.path().join("alone.lhe");
@@ -909,6 +914,75 @@ fn joins_write_the_run_of_one_thread() {
     let joined = dir.path().join("joined.lhe");
     convert::convert(&[h2.clone(), h2], joined.to_str().unwrap(), &lhe_opts).unwrap();
     assert_eq!(init(&joined), init(&alone));
+}
+
+/// A join of HepMC chunks given out of order (a shell glob sorts part_10
+/// before part_2) or twice was written silently with its event numbers out
+/// of order; it is refused, naming both files and numbers, with the same
+/// error on one thread, in pieces and on the reading thread (`-n`).
+/// `--any-order` joins them; LHE, which carries no event numbers, is joined.
+#[test]
+fn joins_refuse_chunks_out_of_order_or_twice_on_every_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let input = to("dijet.hepmc2");
+    std::fs::write(&input, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    for format in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
+        let ext = format.name();
+        let parts: Vec<String> = (1..=3u64)
+            .map(|i| {
+                let part = to(&format!("part_{i}.{ext}"));
+                let chunk = ConvertOptions {
+                    to: Some(format),
+                    chunk: Some((i, 3)),
+                    ..Default::default()
+                };
+                convert::convert(std::slice::from_ref(&input), &part, &chunk).unwrap();
+                part
+            })
+            .collect();
+        let [p1, p2, p3] = [&parts[0], &parts[1], &parts[2]].map(String::clone);
+        for (inputs, late, early) in [
+            (vec![p1.clone(), p3.clone(), p2.clone()], &p2, &p3),
+            (vec![p1.clone(), p1.clone()], &p1, &p1),
+            (vec![p1.clone(), p2.clone(), p2.clone()], &p2, &p2),
+        ] {
+            for (skip, max_events) in [(0, None), (20, None), (0, Some(45))] {
+                let opts = ConvertOptions {
+                    to: Some(format),
+                    skip,
+                    max_events,
+                    ..Default::default()
+                };
+                let r = convert_in_pieces_of(dir.path(), &inputs, "out", &opts, &[2], &[1, 700, 0]);
+                if format == Format::Lhe {
+                    r.unwrap_or_else(|e| panic!("{ext}, {inputs:?}: {e}"));
+                } else {
+                    let e = r.expect_err(&format!("{ext}, {inputs:?}: joined"));
+                    assert!(
+                        e.contains(&format!("{late} (event 1): event number "))
+                            && e.contains(&format!(", the last of {early}: a join takes the chunks of one run in order"))
+                            && e.contains("sort -V")
+                            && e.contains("--any-order"),
+                        "{e}"
+                    );
+                }
+                let any_order = ConvertOptions {
+                    any_order: true,
+                    ..opts
+                };
+                convert_in_pieces_of(dir.path(), &inputs, "out", &any_order, &[2], &[1, 700, 0])
+                    .unwrap_or_else(|e| panic!("{ext}, {inputs:?}, --any-order: {e}"));
+            }
+        }
+        let in_order = ConvertOptions {
+            to: Some(format),
+            ..Default::default()
+        };
+        let s = convert_in_pieces_of(dir.path(), &parts, "out", &in_order, &[2], &[1, 700, 0])
+            .unwrap_or_else(|e| panic!("{ext} in order: {e}"));
+        assert_eq!(s.read, 50);
+    }
 }
 
 /// Errors in pieces are those of the sequential run: message, line, event.
@@ -1191,6 +1265,7 @@ fn weight_names_that_change_within_an_input_are_named_where() {
     let inputs = [plain, other.clone()];
     let opts = ConvertOptions {
         to: Some(Format::HepMC3),
+        any_order: true,
         ..Default::default()
     };
     let e = convert_in_pieces(dir.path(), &inputs, "out", &opts).unwrap_err();
@@ -1422,6 +1497,7 @@ fn events_larger_than_a_piece_convert_as_on_one_thread() {
     let join = [inputs[1].clone(), inputs[1].clone()];
     let opts = ConvertOptions {
         to: Some(Format::HepMC2),
+        any_order: true,
         ..skip_renumber
     };
     let s = convert_in_pieces(dir.path(), &join, "out", &opts).unwrap();

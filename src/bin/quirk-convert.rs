@@ -62,6 +62,10 @@ struct Args {
     /// Number the written events 1, 2, ... (joins of independent runs).
     #[arg(long)]
     renumber: bool,
+    /// Join inputs whose first event number is not above the last of the input before
+    /// (independent runs whose numbering restarts; the chunks of one run go in order, each once).
+    #[arg(long)]
+    any_order: bool,
     /// Threads in all: for parsing (HepMC2, HepMC3 and LHE files, without -n/--chunk), formatting and compression (the output bytes do not depend on it).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
     threads: u64,
@@ -134,6 +138,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         gzip: args.gzip,
         chunk: args.chunk,
         renumber: args.renumber,
+        any_order: args.any_order,
         threads: args.threads as usize,
         strict: args.strict,
         piece_bytes: 0,

@@ -22,7 +22,10 @@
 //! thread, and an input that is no event file fails with the error of one
 //! thread, after bounded memory (the bound, and a line of at most 64 MiB).
 
-use super::{first_run, prepare_event, update_run, write_as_read, ConvertOptions, ConvertSummary};
+use super::{
+    check_join_order, first_run, prepare_event, update_run, write_as_read, ConvertOptions,
+    ConvertSummary,
+};
 use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
 use crate::io::split::{Boundary, NoBoundary, Piece, Rest, Splitter};
@@ -95,6 +98,9 @@ struct Ctx {
     written: u64,
     /// Events still to pass over (`--skip`).
     skip_left: u64,
+    /// The last event number read and its input (the order of a join:
+    /// [`check_join_order`]); only an input's first piece, exact, checks it.
+    last_number: Option<(i64, usize)>,
     known: Arc<Known>,
     /// HepMC2: the run's processes as the latest `C` line before the piece
     /// left them (history, not state: they change with every event, and
@@ -138,6 +144,7 @@ struct Pieces<'a> {
     /// A join's processes, combined: the run written has them (see [`super::Join`]).
     combined_processes: Option<Vec<crate::event::Process>>,
     renumber: bool,
+    opts: &'a ConvertOptions,
     /// Per input: event positions are in the events written (LHE numbers
     /// its events by position), not only in error messages.
     numbered: Vec<bool>,
@@ -227,6 +234,16 @@ impl Pieces<'_> {
         if !more {
             return Ok(Step::End);
         }
+        // (LHE, whose events are numbered by position, carries no numbers of its own)
+        let own_numbers = !self.numbered[at.input];
+        check_join_order(
+            self.inputs,
+            at.input,
+            event.number,
+            own_numbers,
+            self.opts,
+            &mut at.last_number,
+        )?;
         at.events += 1;
         at.read += 1;
         if at.skip_left > 0 {
@@ -317,6 +334,11 @@ impl Pieces<'_> {
             events: now.events + (after.events - assumed.events),
             read: now.read + (after.read - assumed.read),
             written: now.written + (after.written - assumed.written),
+            last_number: if after.read > assumed.read {
+                after.last_number
+            } else {
+                now.last_number
+            },
             processes: if after.saw_processes {
                 after.processes.clone()
             } else {
@@ -415,6 +437,7 @@ pub(super) fn convert(
         combined_xs: join.cross_section,
         combined_processes: join.processes,
         renumber: opts.renumber,
+        opts,
         numbered,
         latest: Mutex::new(None),
         end_run: &end_run,
@@ -561,6 +584,7 @@ pub(super) fn convert(
                     read: before.map_or(0, |c| c.read),
                     written: before.map_or(0, |c| c.written),
                     skip_left: before.map_or(skip, |c| c.skip_left),
+                    last_number: before.and_then(|c| c.last_number),
                     known: Arc::new(Known {
                         reader: state,
                         run: before.and_then(|c| c.known.run.clone()),
