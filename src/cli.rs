@@ -86,6 +86,10 @@ pub fn parse_args<T: clap::Parser>() -> T {
     match T::try_parse() {
         Ok(v) => v,
         Err(e) => {
+            let program = format!("{}: error", T::command().get_name());
+            if let Some(code) = write_help_or_version(&e, &program) {
+                std::process::exit(code);
+            }
             let code = match e.kind() {
                 clap::error::ErrorKind::DisplayHelp
                 | clap::error::ErrorKind::DisplayVersion
@@ -96,6 +100,38 @@ pub fn parse_args<T: clap::Parser>() -> T {
             std::process::exit(code);
         }
     }
+}
+
+/// For clap's `--help` and `--version`: write the text on standard output through an
+/// [`Output`](crate::io::Output), as every other output, and return the exit code: 0, also
+/// when the reader went away (`| head`); 4 on a write error (`> /dev/full`), printed after
+/// `prefix` (`quirk-convert: error`). clap's own printing ignores write errors, so `--help >
+/// /dev/full` exited 0 with nothing written. `None` for every other clap error.
+pub fn write_help_or_version(e: &clap::Error, prefix: &str) -> Option<i32> {
+    use clap::error::ErrorKind;
+    use std::io::{IsTerminal, Write};
+    if !matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        return None;
+    }
+    let text = e.render();
+    let text = if std::io::stdout().is_terminal() {
+        text.ansi().to_string()
+    } else {
+        text.to_string()
+    };
+    let written = crate::io::Output::create("-", false).and_then(|mut out| {
+        out.write_all(text.as_bytes())
+            .map_err(|err| Error::io("-", err))?;
+        out.commit()
+    });
+    Some(match written {
+        Ok(()) => 0,
+        Err(err) if err.is_broken_pipe() => 0,
+        Err(err) => {
+            stderr_line(format_args!("{prefix}: {err}"));
+            err.exit_code()
+        }
+    })
 }
 
 /// Run a binary's body: print errors as `<program>: error: ...` with their

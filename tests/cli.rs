@@ -178,6 +178,54 @@ fn help_and_version_exit_0_and_help_shows_the_examples() {
     }
 }
 
+/// `--help` and `--version` are written as every other output: a full disk is an I/O
+/// error (exit 4, named), a reader that went away ends quietly (exit 0). clap's own
+/// printing ignored the write error: `--help > /dev/full` exited 0 with nothing written.
+#[test]
+fn help_and_version_fail_on_a_full_disk_and_end_quietly_on_a_closed_pipe() {
+    const OBSERVE: &str = env!("CARGO_BIN_EXE_quirk-observe");
+    for program in [CONVERT, MERGE, OBSERVE] {
+        for args in [&["--help"][..], &["--version"], &["model", "--help"]] {
+            if program != OBSERVE && args.len() > 1 {
+                continue;
+            }
+            let mut child = Command::new(program)
+                .args(args)
+                .stdin(Stdio::null())
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect("spawn");
+            drop(child.stdout.take()); // the reader goes away before anything is written
+            let out = child.wait_with_output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(0), "{program} {args:?}: {err}");
+            assert_eq!(err, "", "{program} {args:?}");
+            if !Path::new("/dev/full").exists() {
+                println!("no /dev/full here: the full-disk case is not tested");
+                continue;
+            }
+            let full = std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .unwrap();
+            let out = Command::new(program)
+                .args(args)
+                .stdin(Stdio::null())
+                .stdout(full)
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(4), "{program} {args:?}: {err}");
+            assert!(
+                err.ends_with(": -: No space left on device (os error 28)\n")
+                    && err.starts_with(name_of(program)),
+                "{program} {args:?}: {err}"
+            );
+        }
+    }
+}
+
 #[test]
 fn usage_errors_exit_1_and_write_nothing() {
     let dir = tempdir();

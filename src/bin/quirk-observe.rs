@@ -351,6 +351,9 @@ fn main() {
     let (cli, matches) = match parsed {
         Ok(c) => c,
         Err(e) => {
+            if let Some(code) = cli::write_help_or_version(&e, "quirk-observe") {
+                std::process::exit(code);
+            }
             let code = if e.use_stderr() { 1 } else { 0 };
             let _ = e.print();
             std::process::exit(code);
