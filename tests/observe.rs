@@ -1124,6 +1124,98 @@ fn binary_select_one_signal_region_per_mass() {
         .all(|r| r.1 == "1990.0" && r.2 == "2100.0" && r.3 == "given"));
 }
 
+/// The observables of an observables CSV were computed by `observe` with its own jet and track
+/// options: `select`, `window` and `plot` took `--jet-eta-max 1` (and the others) for such a file,
+/// changed nothing, and the table said `|eta| < 1`. Given explicitly they are a usage error naming
+/// the file and the option; their defaults still work, and the table then says the cuts are the
+/// CSVs'.
+#[test]
+fn binary_jet_and_track_options_are_refused_for_observables_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_observables(&d.join("s.csv"), &[2000.0, 2010.0, 2020.0], 1.0);
+    write_observables(&d.join("b.csv"), &[1980.0, 2030.0, 2500.0], 100.0);
+    write_sample(&d.join("events.csv"), 3, 5, 7);
+    let (s, b, ev) = (d.join("s.csv"), d.join("b.csv"), d.join("events.csv"));
+    let (s, b, ev) = (path_str(&s), path_str(&b), path_str(&ev));
+    let plots = d.join("plots");
+    let plots = path_str(&plots);
+    let run = |args: &[&str]| bin().args(args).output().unwrap();
+    let refused = |o: &std::process::Output, file: &str, option: &str| {
+        assert_eq!(o.status.code(), Some(1), "{file} {option}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!("{file}: an observables CSV"))
+                && err.contains(&format!("so {option} would change nothing"))
+                && err.contains(&format!("quirk-observe observe EVENTS {option}")),
+            "{err}"
+        );
+        assert!(o.stdout.is_empty());
+    };
+    let select = [
+        "select",
+        "--window",
+        "1900:2100",
+        "--signal",
+        s,
+        "--background",
+        b,
+    ];
+    for (option, value) in [
+        ("--jet-r", "0.4"),
+        ("--jet-eta-max", "1"),
+        ("--jet-pt-min", "30"),
+        ("--track-pt-min", "1"),
+        ("--track-eta-max", "2"),
+    ] {
+        let mut args = select.to_vec();
+        args.extend([option, value]);
+        refused(&run(&args), s, option);
+    }
+    // a background CSV too, in window and plot; an event file still takes the options
+    let o = run(&[
+        "select",
+        "--window",
+        "1900:2100",
+        "--signal",
+        ev,
+        "--signal-xsec",
+        "1",
+        "--background",
+        b,
+        "--jet-eta-max",
+        "1",
+    ]);
+    refused(&o, b, "--jet-eta-max");
+    let o = run(&["window", s, "--mass", "1000", "--track-pt-min", "1"]);
+    refused(&o, s, "--track-pt-min");
+    let o = run(&[
+        "plot",
+        "--signal",
+        ev,
+        "--background",
+        s,
+        "-o",
+        plots,
+        "--jet-r",
+        "0.4",
+    ]);
+    refused(&o, s, "--jet-r");
+    assert!(!Path::new(plots).exists());
+    let o = run(&["plot", "--signal", ev, "-o", plots, "--jet-r", "0.4"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // the defaults work with CSVs, and the table does not claim this run's |eta| cut for them
+    let o = run(&select);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("Preselection: >= 2 jets with pT > 150 GeV and |eta| as in the observables CSVs (their jet and track cuts, not this run's), |y*| < 0.6"),
+        "{text}"
+    );
+    let o = run(&["window", s, "--mass", "1000"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn binary_errors_and_exit_codes() {
     let dir = tempfile::tempdir().unwrap();

@@ -5,6 +5,7 @@
 // messages go through cli::stderr_line, outputs through io::Output.
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
+use clap::parser::ValueSource;
 use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use quirk_merge::cli::{self, check_number, check_numbers, Bounds};
 use quirk_merge::io::float::{push_f64, push_int, FloatStyle};
@@ -104,6 +105,26 @@ struct ObserveArgs {
 }
 
 impl ObserveArgs {
+    /// The ids and flags of the options above.
+    const FLAGS: [(&'static str, &'static str); 5] = [
+        ("jet_r", "--jet-r"),
+        ("jet_eta_max", "--jet-eta-max"),
+        ("jet_pt_min", "--jet-pt-min"),
+        ("track_pt_min", "--track-pt-min"),
+        ("track_eta_max", "--track-eta-max"),
+    ];
+
+    /// The flags of the options given on the command line of subcommand `m` (not their
+    /// defaults): an observables CSV refuses them (see `analysis::SelectConfig::observe_given`).
+    fn given(m: Option<&ArgMatches>) -> Vec<String> {
+        let Some(m) = m else { return Vec::new() };
+        Self::FLAGS
+            .iter()
+            .filter(|(id, _)| m.value_source(id) == Some(ValueSource::CommandLine))
+            .map(|(_, flag)| flag.to_string())
+            .collect()
+    }
+
     fn options(&self) -> Result<ObserveOptions> {
         let o = ObserveOptions {
             jet_r: self.jet_r,
@@ -405,11 +426,11 @@ fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
             if let Some(csv) = &c.csv {
                 cli::output_is_not_input(csv, all_files(&[&signal, &background]))?;
             }
-            select(c, &signal, &background)
+            select(c, &signal, &background, ObserveArgs::given(m))
         }
         Command::Window(c) => {
             cli::stdin_at_most_once(c.signal.iter().map(String::as_str))?;
-            window(c)
+            window(c, ObserveArgs::given(matches.subcommand_matches("window")))
         }
         Command::Plot(c) => {
             let m = matches.subcommand_matches("plot");
@@ -418,7 +439,7 @@ fn run(cli: Cli, matches: &ArgMatches) -> Result<()> {
             for path in plot_files(&c.output) {
                 cli::output_is_not_input(&path, all_files(&[&signal, &background]))?;
             }
-            plot(c, &signal, &background)
+            plot(c, &signal, &background, ObserveArgs::given(m))
         }
         Command::Model(c) => model(c),
     }
@@ -667,7 +688,12 @@ fn specs(
         .collect())
 }
 
-fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
+fn select(
+    c: SelectCmd,
+    signal: &[Vec<String>],
+    background: &[Vec<String>],
+    observe_given: Vec<String>,
+) -> Result<()> {
     check_numbers("--mass", &c.mass, Bounds::Positive, "GeV")?;
     check_numbers("--efrac", &c.efrac, Bounds::Closed(0.0, 1.0), "")?;
     check_numbers("--signal-xsec", &c.signal_xsec, Bounds::Positive, "pb")?;
@@ -686,6 +712,7 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
         lumi_fb: c.lumi,
         efficiencies: c.eff_b.clone(),
         window_fraction: c.fraction,
+        observe_given,
     };
     let n = signal.len();
     let mut signals = Vec::new();
@@ -724,13 +751,14 @@ fn select(c: SelectCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> R
     }
 }
 
-fn window(c: WindowCmd) -> Result<()> {
+fn window(c: WindowCmd, observe_given: Vec<String>) -> Result<()> {
     check_number("--mass", c.mass, Bounds::Positive, "GeV")?;
     check_number("--fraction", c.fraction, Bounds::LeftOpen(0.0, 1.0), "")?;
     let config = SelectConfig {
         observe: c.observe.options()?,
         preselection: c.presel.preselection()?,
         window_fraction: c.fraction,
+        observe_given,
         ..SelectConfig::default()
     };
     let sample = analysis::read_signal(&SampleSpec::of_files(&c.signal), &config, false)?;
@@ -758,7 +786,12 @@ fn plot_files(dir: &str) -> impl Iterator<Item = String> + '_ {
         .chain(std::iter::once(plot_file(dir, "histograms.csv")))
 }
 
-fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Result<()> {
+fn plot(
+    c: PlotCmd,
+    signal: &[Vec<String>],
+    background: &[Vec<String>],
+    observe_given: Vec<String>,
+) -> Result<()> {
     check_numbers(
         "--background-xsec",
         &c.background_xsec,
@@ -778,6 +811,7 @@ fn plot(c: PlotCmd, signal: &[Vec<String>], background: &[Vec<String>]) -> Resul
         preselection: c.presel.preselection()?,
         cuts,
         bins: c.bins as usize,
+        observe_given,
     };
     let signals = specs(signal, &c.label, &[], "signal")?;
     let backgrounds = specs(

@@ -103,6 +103,10 @@ pub struct SelectConfig {
     pub efficiencies: Vec<f64>,
     /// The fraction of the 68% rule (0.68).
     pub window_fraction: f64,
+    /// The jet and track options given explicitly (their command-line names, `--jet-eta-max`):
+    /// a sample file that is an observables CSV is refused when there is any (see
+    /// [`refuse_options_for_table`]).
+    pub observe_given: Vec<String>,
 }
 
 impl Default for SelectConfig {
@@ -113,6 +117,50 @@ impl Default for SelectConfig {
             lumi_fb: 140.0,
             efficiencies: vec![0.02, 0.0005],
             window_fraction: 0.68,
+            observe_given: Vec::new(),
+        }
+    }
+}
+
+/// An observables CSV holds observables computed already, by `quirk-observe observe` with its
+/// own jet and track options: `--jet-eta-max 1` on `select` changed nothing for it, silently,
+/// and the table claimed |eta| < 1. So a jet or track option given explicitly (`given`, by
+/// command-line name) is a usage error for such a file, naming it and the option.
+fn refuse_options_for_table(path: &str, given: &[String]) -> Result<()> {
+    if given.is_empty() {
+        return Ok(());
+    }
+    let options = given.join(", ");
+    Err(Error::Usage(format!(
+        "{path}: an observables CSV: its observables were computed already (by quirk-observe observe, with that run's jet and track options), so {options} would change nothing; recompute them with `quirk-observe observe EVENTS {} ...`, or give the event file",
+        given[0]
+    )))
+}
+
+/// Which of a run's sample files were observables CSVs (their jet and track cuts are theirs,
+/// not this run's).
+#[derive(Debug, Clone, Copy, Default)]
+struct TableFiles {
+    files: usize,
+    tables: usize,
+}
+
+impl TableFiles {
+    fn add(&mut self, other: TableFiles) {
+        self.files += other.files;
+        self.tables += other.tables;
+    }
+
+    /// The jet acceptance of the preselection line: this run's `|eta| < X` for event files,
+    /// the CSVs' own cuts for observables CSVs.
+    fn jet_acceptance(self, jet_eta_max: f64) -> String {
+        if self.files > 0 && self.tables == self.files {
+            "|eta| as in the observables CSVs (their jet and track cuts, not this run's)"
+                .to_string()
+        } else if self.tables > 0 {
+            format!("|eta| < {jet_eta_max} (the observables CSVs: their own jet and track cuts)")
+        } else {
+            format!("|eta| < {jet_eta_max}")
         }
     }
 }
@@ -122,12 +170,16 @@ impl Default for SelectConfig {
 /// last one the files give), an error when none is known and `need_xsec`.
 /// Counts are summed over the files before anything is normalised, so a
 /// sample split into chunks gives the totals of the whole.
+///
+/// A file that is an observables CSV is refused when `given` names a jet or track option
+/// ([`refuse_options_for_table`]); the second value counts such files.
 fn read_sample(
     spec: &SampleSpec,
     observe: ObserveOptions,
+    given: &[String],
     need_xsec: bool,
     mut f: impl FnMut(&Observables),
-) -> Result<SampleTotals> {
+) -> Result<(SampleTotals, TableFiles)> {
     if spec.paths.is_empty() {
         return Err(Error::Usage(format!("sample {}: no files", spec.label)));
     }
@@ -136,8 +188,14 @@ fn read_sample(
     // As for one file, the last value known wins: for the chunks of one run this is the value
     // of the run's last event (HepMC writers give a running estimate event by event).
     let mut file_xsec = f64::NAN;
+    let mut tables = TableFiles::default();
     for path in &spec.paths {
         let mut reader = SampleReader::open(path, observe)?;
+        tables.files += 1;
+        if reader.is_observables_csv() {
+            refuse_options_for_table(path, given)?;
+            tables.tables += 1;
+        }
         while reader.read(&mut o)? {
             // One NaN (or infinite) weight makes every normalised number of the sample NaN:
             // the 68% window came out wrong and the histograms empty, silently.
@@ -170,7 +228,7 @@ fn read_sample(
             )));
         }
     }
-    Ok(totals)
+    Ok((totals, tables))
 }
 
 /// Read a signal sample, keeping its preselected events.
@@ -179,21 +237,36 @@ pub fn read_signal(
     config: &SelectConfig,
     need_xsec: bool,
 ) -> Result<SignalSample> {
+    Ok(read_signal_counted(spec, config, need_xsec)?.0)
+}
+
+/// [`read_signal`], and which of its files were observables CSVs.
+fn read_signal_counted(
+    spec: &SampleSpec,
+    config: &SelectConfig,
+    need_xsec: bool,
+) -> Result<(SignalSample, TableFiles)> {
     let mut sample = SignalSample::new(&spec.label);
     let presel = config.preselection;
     let mut selected = Vec::new();
-    let totals = read_sample(spec, config.observe, need_xsec, |o| {
-        if presel.passes(o) {
-            selected.push(super::selection::SelectedEvent {
-                m_jj: o.m_jj,
-                n_tracks: o.n_tracks,
-                weight: o.weight,
-            });
-        }
-    })?;
+    let (totals, tables) = read_sample(
+        spec,
+        config.observe,
+        &config.observe_given,
+        need_xsec,
+        |o| {
+            if presel.passes(o) {
+                selected.push(super::selection::SelectedEvent {
+                    m_jj: o.m_jj,
+                    n_tracks: o.n_tracks,
+                    weight: o.weight,
+                });
+            }
+        },
+    )?;
     sample.totals = totals;
     sample.selected = selected;
-    Ok(sample)
+    Ok((sample, tables))
 }
 
 /// The window of a signal by the 68% rule.
@@ -291,8 +364,11 @@ pub fn yield_table(
         }
     }
     let mut samples = Vec::with_capacity(signals.len());
+    let mut tables = TableFiles::default();
     for spec in signals {
-        samples.push(read_signal(&spec.sample, config, true)?);
+        let (sample, t) = read_signal_counted(&spec.sample, config, true)?;
+        samples.push(sample);
+        tables.add(t);
     }
     let windows = signal_windows(config, signals, &samples)?;
     let mut combined = vec![TrackCounts::default(); windows.len()];
@@ -300,7 +376,7 @@ pub fn yield_table(
     for spec in backgrounds {
         let mut counts = vec![TrackCounts::default(); windows.len()];
         let presel = config.preselection;
-        let totals = read_sample(spec, config.observe, true, |o| {
+        let (totals, t) = read_sample(spec, config.observe, &config.observe_given, true, |o| {
             if presel.passes(o) {
                 for (k, (w, _)) in windows.iter().enumerate() {
                     if w.contains(o.m_jj) {
@@ -309,6 +385,7 @@ pub fn yield_table(
                 }
             }
         })?;
+        tables.add(t);
         let scale = totals.scale(config.lumi_fb);
         for (c, part) in combined.iter_mut().zip(&counts) {
             c.add_scaled(part, scale);
@@ -336,7 +413,9 @@ pub fn yield_table(
         .collect();
     Ok(YieldTable {
         lumi_fb: config.lumi_fb,
-        preselection: config.preselection.describe(config.observe.jet_eta_max),
+        preselection: config
+            .preselection
+            .describe_with(&tables.jet_acceptance(config.observe.jet_eta_max)),
         backgrounds: background_totals,
         signals: samples.into_iter().map(|s| s.totals).collect(),
         columns,
@@ -365,6 +444,8 @@ pub struct PlotConfig {
     pub cuts: PlotCuts,
     /// Bins per histogram (counts use integer-aligned bins, at most this many).
     pub bins: usize,
+    /// The jet and track options given explicitly, as [`SelectConfig::observe_given`].
+    pub observe_given: Vec<String>,
 }
 
 /// The kept values of one sample: one row of [`Observable::ALL`] values per event, and weights.
@@ -377,17 +458,23 @@ struct Kept {
 fn keep(spec: &SampleSpec, config: &PlotConfig, need_xsec: bool) -> Result<Kept> {
     let mut values = Vec::new();
     let mut weights = Vec::new();
-    let totals = read_sample(spec, config.observe, need_xsec, |o| {
-        let pass = match config.cuts {
-            PlotCuts::None => true,
-            PlotCuts::Preselection => config.preselection.passes(o),
-            PlotCuts::SignalRegion(w) => config.preselection.passes(o) && w.contains(o.m_jj),
-        };
-        if pass {
-            values.push(Observable::ALL.map(|obs| obs.value(o)));
-            weights.push(o.weight);
-        }
-    })?;
+    let (totals, _) = read_sample(
+        spec,
+        config.observe,
+        &config.observe_given,
+        need_xsec,
+        |o| {
+            let pass = match config.cuts {
+                PlotCuts::None => true,
+                PlotCuts::Preselection => config.preselection.passes(o),
+                PlotCuts::SignalRegion(w) => config.preselection.passes(o) && w.contains(o.m_jj),
+            };
+            if pass {
+                values.push(Observable::ALL.map(|obs| obs.value(o)));
+                weights.push(o.weight);
+            }
+        },
+    )?;
     let scale = if need_xsec { totals.scale(1.0) } else { 1.0 };
     Ok(Kept {
         values,

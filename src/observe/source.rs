@@ -305,7 +305,8 @@ enum SampleInner {
 }
 
 impl SampleReader {
-    /// Open `path`; event inputs are turned into observables with `options`.
+    /// Open `path`; event inputs are turned into observables with `options` (an observables
+    /// CSV's were computed already: see [`SampleReader::is_observables_csv`]).
     pub fn open(path: &str, options: ObserveOptions) -> Result<SampleReader> {
         let (inner, kind) = open_inner(path)?;
         let inner = match inner {
@@ -332,6 +333,12 @@ impl SampleReader {
     /// The name given by the user.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// True when the file is an observables CSV (its rows are read back; the jet and track
+    /// options given to [`SampleReader::open`] do not apply to it).
+    pub fn is_observables_csv(&self) -> bool {
+        matches!(self.inner, SampleInner::Table(_))
     }
 
     /// The sample's cross section in pb as far as read (NaN unknown).
