@@ -640,6 +640,76 @@ fn observables_csv_round_trips() {
     assert!(!r.read(&mut back).unwrap());
 }
 
+/// Counts in an observables CSV are integers >= 0: `n_tracks = -3` was read as "no tracks",
+/// `12.7` as 12, `n_jets = -2` as 0, and a row with an extra field was accepted (join dropped
+/// the field). Each is an error naming the file, line, column and value; `nan` (what `observe`
+/// writes without tracks), an empty field and `12.0` are still read.
+#[test]
+fn observables_csv_refuses_bad_counts_and_extra_fields() {
+    let header = "event,weight,xsec_pb,n_jets,jet1_pt,jet1_eta,jet1_y,jet1_phi,jet1_m,jet2_pt,jet2_eta,jet2_y,jet2_phi,jet2_m,m_jj,y_star,n_tracks,mean_abs_dtheta,sphericity_t,mean_dr2";
+    let row = |n_jets: &str, n_tracks: &str| {
+        format!(
+            "1,1.0,1,{n_jets},500,0.1,0.1,0,50,400,-0.1,-0.1,3,40,2000,0.1,{n_tracks},0.5,0.3,4"
+        )
+    };
+    let read = |rows: &[String]| -> quirk_merge::Result<Vec<(u32, Option<u32>)>> {
+        let text = format!("{header}\n{}\n", rows.join("\n"));
+        let mut r = ObservablesReader::new(text.as_bytes(), "obs.csv")?;
+        let mut o = Observables::default();
+        let mut out = Vec::new();
+        while r.read(&mut o)? {
+            out.push((o.n_jets, o.n_tracks));
+        }
+        Ok(out)
+    };
+    assert_eq!(
+        read(&[
+            row("2", "12"),
+            row("3", "nan"),
+            row("2.0", ""),
+            row("0", "12.0")
+        ])
+        .unwrap(),
+        [(2, Some(12)), (3, None), (2, None), (0, Some(12))]
+    );
+    for (rows, line, expected) in [
+        (
+            vec![row("2", "5"), row("2", "-3")],
+            3,
+            "expected n_tracks (a count: an integer >= 0, or nan), found '-3'",
+        ),
+        (
+            vec![row("2", "12.7")],
+            2,
+            "expected n_tracks (a count: an integer >= 0, or nan), found '12.7'",
+        ),
+        (vec![row("2", "inf")], 2, "found 'inf'"),
+        (
+            vec![row("-2", "5")],
+            2,
+            "expected n_jets (a count: an integer >= 0), found '-2'",
+        ),
+        (
+            vec![row("nan", "5")],
+            2,
+            "expected n_jets (a count: an integer >= 0), found 'nan'",
+        ),
+        (
+            vec![row("2", "5"), format!("{},999", row("2", "5"))],
+            3,
+            "expected 20 fields as in the header, found 21",
+        ),
+    ] {
+        let e = read(&rows).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let msg = e.to_string();
+        assert!(
+            msg.contains(&format!("obs.csv:{line}")) && msg.contains(expected),
+            "{msg}"
+        );
+    }
+}
+
 // ---------------------------------------------------------------- selection
 
 fn event(m_jj: f64, n_tracks: u32, weight: f64) -> Observables {

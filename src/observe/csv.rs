@@ -193,6 +193,28 @@ impl<R: BufRead> ObservablesReader<R> {
         })
     }
 
+    /// A count column (`n_jets`, `n_tracks`): an integer from 0 to 2^32 - 1 (`12` or `12.0`).
+    /// `nan` or an empty field is `None` when `missing_ok` (`observe` writes `nan` for an input
+    /// without tracks). A negative, fractional or infinite count was read as 0, truncated or
+    /// as "no tracks", silently: it is an error naming the line, the column and the value.
+    fn count_value(&self, column: usize, missing_ok: bool) -> Result<Option<u32>> {
+        let x = self.value(column)?;
+        if x.is_nan() && missing_ok {
+            return Ok(None);
+        }
+        if x >= 0.0 && x <= u32::MAX as f64 && x.fract() == 0.0 {
+            return Ok(Some(x as u32));
+        }
+        let (a, b) = self.fields[self.index[column].unwrap_or(0)];
+        let tok = self.lines.current()[a..b].trim_ascii();
+        Err(self.lines.error(format!(
+            "expected {} (a count: an integer >= 0{}), found '{}'",
+            COLUMNS[column],
+            if missing_ok { ", or nan" } else { "" },
+            show(tok)
+        )))
+    }
+
     /// True when the file has an `event` column (without it rows are numbered 1, 2, ...).
     pub fn has_event_column(&self) -> bool {
         self.index[0].is_some()
@@ -225,7 +247,9 @@ impl<R: BufRead> ObservablesReader<R> {
             }
         }
         self.fields.push((start, line.len()));
-        if self.fields.len() < self.count {
+        // A row with more fields than the header was read without its extra ones (and join
+        // dropped them): a shifted row, refused as one with too few.
+        if self.fields.len() != self.count {
             return Err(self.lines.error(format!(
                 "expected {} fields as in the header, found {}",
                 self.count,
@@ -248,12 +272,7 @@ impl<R: BufRead> ObservablesReader<R> {
         };
         out.weight = v(1)?;
         out.cross_section_pb = v(2)?;
-        let n_jets = v(3)?;
-        out.n_jets = if n_jets.is_finite() && n_jets >= 0.0 {
-            n_jets as u32
-        } else {
-            0
-        };
+        out.n_jets = self.count_value(3, false)?.unwrap_or(0);
         let jet = |base: usize| -> Result<JetKinematics> {
             Ok(JetKinematics {
                 pt: v(base)?,
@@ -267,12 +286,7 @@ impl<R: BufRead> ObservablesReader<R> {
         out.jet2 = jet(9)?;
         out.m_jj = v(14)?;
         out.y_star = v(15)?;
-        let n = v(16)?;
-        out.n_tracks = if n.is_finite() && n >= 0.0 {
-            Some(n as u32)
-        } else {
-            None
-        };
+        out.n_tracks = self.count_value(16, true)?;
         out.mean_abs_dtheta = v(17)?;
         out.sphericity_t = v(18)?;
         out.mean_dr2 = v(19)?;
