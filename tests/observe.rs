@@ -787,6 +787,34 @@ fn ntracks_cut_at_a_background_efficiency() {
     assert_eq!(ntracks_threshold(&TrackCounts::default(), 0.02), None);
 }
 
+/// With negative weights the tail W(N >= t) need not fall as t rises; the threshold is the
+/// smallest t such that W(N >= t') <= eff W_total for every t' >= t (scanned from the top, it
+/// stops at the first t that fails), not the smallest t with W(N >= t) alone within eff: here
+/// W(N >= t) is 2 (2% of 100) for t <= 80, 1 for 81..90 and 3 for 91..100, so the cut at 2% is
+/// N_tracks >= 101, not >= 0.
+#[test]
+fn ntracks_cut_with_negative_weights_needs_every_tighter_cut_within_eff() {
+    let mut b = TrackCounts::default();
+    for _ in 0..98 {
+        b.add(Some(0), 1.0);
+    }
+    b.add(Some(100), 3.0);
+    b.add(Some(90), -2.0);
+    b.add(Some(80), 1.0);
+    assert_eq!(b.at_least(0).0, 100.0);
+    assert_eq!(b.at_least(80).0, 2.0);
+    assert_eq!(ntracks_threshold(&b, 0.02), Some((101, 0.0)));
+    // without the +3 at 100 every tail from 80 up is within 2%: the cut goes down to 1
+    let mut b = TrackCounts::default();
+    for _ in 0..98 {
+        b.add(Some(0), 1.0);
+    }
+    b.add(Some(90), -2.0);
+    b.add(Some(80), 1.0);
+    b.add(Some(70), 1.0);
+    assert_eq!(ntracks_threshold(&b, 0.02), Some((1, 0.0)));
+}
+
 #[test]
 fn yields_and_significance_arithmetic() {
     let presel = Preselection::default();

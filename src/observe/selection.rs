@@ -12,8 +12,10 @@
 //!   signal weight with m_jj <= hi is at least 68% of the total; lo = 2m - (hi - 2m)/2.
 //! - N_tracks cut at background efficiency eps: N_tracks >= t with t the
 //!   smallest integer such that the expected background in the signal region
-//!   passing it is at most eps times the expected background in the signal
-//!   region ([`ntracks_threshold`]); the achieved efficiency is reported.
+//!   passing it, and passing every tighter cut t' >= t, is at most eps times
+//!   the expected background in the signal region ([`ntracks_threshold`]; the
+//!   same as "passing it" unless negative weights make the tail rise again);
+//!   the achieved efficiency is reported.
 //! - Expected events of a sample: L (fb^-1) x 1000 x sigma (pb) x (sum of the
 //!   weights passing) / (sum of the weights of all events read). Backgrounds
 //!   add. S/sqrt(B) is infinite when B = 0 < S (too few background events
@@ -299,8 +301,14 @@ impl TrackCounts {
 }
 
 /// The N_tracks threshold t (cut N_tracks >= t) at background efficiency
-/// `eff`: the smallest t with W(N >= t) <= eff W_total; returns t and the
-/// achieved efficiency. `None` when the histogram has no positive weight.
+/// `eff`: the smallest t such that W(N >= t') <= eff W_total for every
+/// t' >= t (scanning down from the top, the first t that fails ends the scan);
+/// returns t and the achieved efficiency. `None` when the histogram has no
+/// positive weight. With positive weights the tail falls as t rises and this
+/// is the smallest t with W(N >= t) <= eff W_total; with negative weights the
+/// tail can rise again above a looser cut, and a cut whose tighter cuts
+/// exceed eff is not taken (the sound rule: a tail within eff only by a
+/// cancellation is not a background rejection).
 ///
 /// ```
 /// use quirk_merge::observe::selection::{ntracks_threshold, TrackCounts};
