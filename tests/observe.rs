@@ -640,6 +640,76 @@ fn observables_csv_round_trips() {
     assert!(!r.read(&mut back).unwrap());
 }
 
+/// Counts in an observables CSV are integers >= 0: `n_tracks = -3` was read as "no tracks",
+/// `12.7` as 12, `n_jets = -2` as 0, and a row with an extra field was accepted (join dropped
+/// the field). Each is an error naming the file, line, column and value; `nan` (what `observe`
+/// writes without tracks), an empty field and `12.0` are still read.
+#[test]
+fn observables_csv_refuses_bad_counts_and_extra_fields() {
+    let header = "event,weight,xsec_pb,n_jets,jet1_pt,jet1_eta,jet1_y,jet1_phi,jet1_m,jet2_pt,jet2_eta,jet2_y,jet2_phi,jet2_m,m_jj,y_star,n_tracks,mean_abs_dtheta,sphericity_t,mean_dr2";
+    let row = |n_jets: &str, n_tracks: &str| {
+        format!(
+            "1,1.0,1,{n_jets},500,0.1,0.1,0,50,400,-0.1,-0.1,3,40,2000,0.1,{n_tracks},0.5,0.3,4"
+        )
+    };
+    let read = |rows: &[String]| -> quirk_merge::Result<Vec<(u32, Option<u32>)>> {
+        let text = format!("{header}\n{}\n", rows.join("\n"));
+        let mut r = ObservablesReader::new(text.as_bytes(), "obs.csv")?;
+        let mut o = Observables::default();
+        let mut out = Vec::new();
+        while r.read(&mut o)? {
+            out.push((o.n_jets, o.n_tracks));
+        }
+        Ok(out)
+    };
+    assert_eq!(
+        read(&[
+            row("2", "12"),
+            row("3", "nan"),
+            row("2.0", ""),
+            row("0", "12.0")
+        ])
+        .unwrap(),
+        [(2, Some(12)), (3, None), (2, None), (0, Some(12))]
+    );
+    for (rows, line, expected) in [
+        (
+            vec![row("2", "5"), row("2", "-3")],
+            3,
+            "expected n_tracks (a count: an integer >= 0, or nan), found '-3'",
+        ),
+        (
+            vec![row("2", "12.7")],
+            2,
+            "expected n_tracks (a count: an integer >= 0, or nan), found '12.7'",
+        ),
+        (vec![row("2", "inf")], 2, "found 'inf'"),
+        (
+            vec![row("-2", "5")],
+            2,
+            "expected n_jets (a count: an integer >= 0), found '-2'",
+        ),
+        (
+            vec![row("nan", "5")],
+            2,
+            "expected n_jets (a count: an integer >= 0), found 'nan'",
+        ),
+        (
+            vec![row("2", "5"), format!("{},999", row("2", "5"))],
+            3,
+            "expected 20 fields as in the header, found 21",
+        ),
+    ] {
+        let e = read(&rows).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let msg = e.to_string();
+        assert!(
+            msg.contains(&format!("obs.csv:{line}")) && msg.contains(expected),
+            "{msg}"
+        );
+    }
+}
+
 // ---------------------------------------------------------------- selection
 
 fn event(m_jj: f64, n_tracks: u32, weight: f64) -> Observables {
@@ -715,6 +785,34 @@ fn ntracks_cut_at_a_background_efficiency() {
     assert_eq!(ntracks_threshold(&b, 0.0005), Some((100, 0.0)));
     assert_eq!(b.at_least(98), (20.0, 20));
     assert_eq!(ntracks_threshold(&TrackCounts::default(), 0.02), None);
+}
+
+/// With negative weights the tail W(N >= t) need not fall as t rises; the threshold is the
+/// smallest t such that W(N >= t') <= eff W_total for every t' >= t (scanned from the top, it
+/// stops at the first t that fails), not the smallest t with W(N >= t) alone within eff: here
+/// W(N >= t) is 2 (2% of 100) for t <= 80, 1 for 81..90 and 3 for 91..100, so the cut at 2% is
+/// N_tracks >= 101, not >= 0.
+#[test]
+fn ntracks_cut_with_negative_weights_needs_every_tighter_cut_within_eff() {
+    let mut b = TrackCounts::default();
+    for _ in 0..98 {
+        b.add(Some(0), 1.0);
+    }
+    b.add(Some(100), 3.0);
+    b.add(Some(90), -2.0);
+    b.add(Some(80), 1.0);
+    assert_eq!(b.at_least(0).0, 100.0);
+    assert_eq!(b.at_least(80).0, 2.0);
+    assert_eq!(ntracks_threshold(&b, 0.02), Some((101, 0.0)));
+    // without the +3 at 100 every tail from 80 up is within 2%: the cut goes down to 1
+    let mut b = TrackCounts::default();
+    for _ in 0..98 {
+        b.add(Some(0), 1.0);
+    }
+    b.add(Some(90), -2.0);
+    b.add(Some(80), 1.0);
+    b.add(Some(70), 1.0);
+    assert_eq!(ntracks_threshold(&b, 0.02), Some((1, 0.0)));
 }
 
 #[test]
@@ -1215,6 +1313,98 @@ fn binary_select_one_signal_region_per_mass() {
     assert!(got
         .iter()
         .all(|r| r.1 == "1990.0" && r.2 == "2100.0" && r.3 == "given"));
+}
+
+/// The observables of an observables CSV were computed by `observe` with its own jet and track
+/// options: `select`, `window` and `plot` took `--jet-eta-max 1` (and the others) for such a file,
+/// changed nothing, and the table said `|eta| < 1`. Given explicitly they are a usage error naming
+/// the file and the option; their defaults still work, and the table then says the cuts are the
+/// CSVs'.
+#[test]
+fn binary_jet_and_track_options_are_refused_for_observables_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_observables(&d.join("s.csv"), &[2000.0, 2010.0, 2020.0], 1.0);
+    write_observables(&d.join("b.csv"), &[1980.0, 2030.0, 2500.0], 100.0);
+    write_sample(&d.join("events.csv"), 3, 5, 7);
+    let (s, b, ev) = (d.join("s.csv"), d.join("b.csv"), d.join("events.csv"));
+    let (s, b, ev) = (path_str(&s), path_str(&b), path_str(&ev));
+    let plots = d.join("plots");
+    let plots = path_str(&plots);
+    let run = |args: &[&str]| bin().args(args).output().unwrap();
+    let refused = |o: &std::process::Output, file: &str, option: &str| {
+        assert_eq!(o.status.code(), Some(1), "{file} {option}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!("{file}: an observables CSV"))
+                && err.contains(&format!("so {option} would change nothing"))
+                && err.contains(&format!("quirk-observe observe EVENTS {option}")),
+            "{err}"
+        );
+        assert!(o.stdout.is_empty());
+    };
+    let select = [
+        "select",
+        "--window",
+        "1900:2100",
+        "--signal",
+        s,
+        "--background",
+        b,
+    ];
+    for (option, value) in [
+        ("--jet-r", "0.4"),
+        ("--jet-eta-max", "1"),
+        ("--jet-pt-min", "30"),
+        ("--track-pt-min", "1"),
+        ("--track-eta-max", "2"),
+    ] {
+        let mut args = select.to_vec();
+        args.extend([option, value]);
+        refused(&run(&args), s, option);
+    }
+    // a background CSV too, in window and plot; an event file still takes the options
+    let o = run(&[
+        "select",
+        "--window",
+        "1900:2100",
+        "--signal",
+        ev,
+        "--signal-xsec",
+        "1",
+        "--background",
+        b,
+        "--jet-eta-max",
+        "1",
+    ]);
+    refused(&o, b, "--jet-eta-max");
+    let o = run(&["window", s, "--mass", "1000", "--track-pt-min", "1"]);
+    refused(&o, s, "--track-pt-min");
+    let o = run(&[
+        "plot",
+        "--signal",
+        ev,
+        "--background",
+        s,
+        "-o",
+        plots,
+        "--jet-r",
+        "0.4",
+    ]);
+    refused(&o, s, "--jet-r");
+    assert!(!Path::new(plots).exists());
+    let o = run(&["plot", "--signal", ev, "-o", plots, "--jet-r", "0.4"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // the defaults work with CSVs, and the table does not claim this run's |eta| cut for them
+    let o = run(&select);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("Preselection: >= 2 jets with pT > 150 GeV and |eta| as in the observables CSVs (their jet and track cuts, not this run's), |y*| < 0.6"),
+        "{text}"
+    );
+    let o = run(&["window", s, "--mass", "1000"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 #[test]
