@@ -2166,3 +2166,54 @@ fn binary_join_refuses_chunks_out_of_order_or_twice() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 7);
 }
+
+#[test]
+fn binary_plot_creates_its_directory_but_not_missing_parents() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sample = d.join("s.csv");
+    write_sample(&sample, 5, 3, 3);
+    let s = path_str(&sample);
+    let nested = d.join("no").join("such").join("dir");
+    let r = bin()
+        .args(["plot", "--signal", s, "-o", path_str(&nested)])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(4), "{err}");
+    assert!(err.contains("does not exist"), "{err}");
+    assert!(!d.join("no").exists(), "a missing parent was created");
+    // the directory itself is made when its parent exists, and reused after
+    let plots = d.join("plots");
+    for _ in 0..2 {
+        let r = bin()
+            .args(["plot", "--signal", s, "-o", path_str(&plots)])
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    assert!(plots.join("n_tracks.svg").is_file());
+}
+
+#[test]
+fn binary_a_gzip_input_cut_in_its_first_block_is_bad_input() {
+    use std::io::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sample = d.join("s.csv");
+    write_sample(&sample, 40, 30, 4);
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(&std::fs::read(&sample).unwrap()).unwrap();
+    let full = gz.finish().unwrap();
+    let cut = d.join("cut.csv.gz");
+    // (cut inside the first block: the type detection reads nothing whole)
+    std::fs::write(&cut, &full[..60]).unwrap();
+    let r = bin()
+        .args(["observe", path_str(&cut), "-o", "-"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("cut.csv.gz"), "{err}");
+    assert!(err.contains("gzip"), "{err}");
+}

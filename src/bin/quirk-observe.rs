@@ -826,7 +826,7 @@ fn plot(
         "background",
     )?;
     let plots = analysis::histograms(&config, &signals, &backgrounds)?;
-    std::fs::create_dir_all(&c.output).map_err(|e| Error::io(&c.output, e))?;
+    make_plot_dir(&c.output)?;
     let title = match cuts {
         PlotCuts::None => "all events".to_string(),
         PlotCuts::Preselection => "after preselection".to_string(),
@@ -891,4 +891,31 @@ fn model(c: ModelCmd) -> Result<()> {
             write_text("-", &text)
         }
     }
+}
+
+/// Create the plot directory `dir` itself (an existing one is reused), but not its
+/// parents: a missing parent is refused as for every other output, since it is
+/// more likely a typo than a wish for new directories.
+fn make_plot_dir(dir: &str) -> Result<()> {
+    let path = std::path::Path::new(dir);
+    if path.is_dir() {
+        return Ok(());
+    }
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        return Err(Error::io(
+            dir,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!(
+                    "the plot directory's parent '{}' does not exist",
+                    parent.display()
+                ),
+            ),
+        ));
+    }
+    std::fs::create_dir(path).map_err(|e| Error::io(dir, e))
 }

@@ -85,7 +85,11 @@ fn first_line(head: &[u8]) -> &[u8] {
 
 fn open_inner(path: &str) -> Result<(Inner, SourceKind)> {
     let mut input = input::open(path)?;
-    let head = input.peek(4096).map_err(|e| Error::io(path, e))?;
+    let gzip = input.gzip;
+    // (a gzip stream cut or corrupt in its first block is bad input, as for the other tools)
+    let head = input
+        .peek(4096)
+        .map_err(|e| input::first_read_error(path, gzip, e))?;
     if head.is_empty() {
         return Err(Error::UnknownFormat {
             path: path.into(),
