@@ -567,14 +567,16 @@ fn take_row(
     }
     let ncells = header.names.len();
     split_cells(t, ncells, cells)?;
-    if cells.len() != ncells {
+    if cells.len() > ncells {
         return Err(RowError::new(format!(
+            "expected {ncells} cells between '*' as in the header, found more"
+        )));
+    }
+    if cells.len() < ncells {
+        // (a truncation when nothing follows: `row_error` tells)
+        return Err(RowError::short(format!(
             "expected {ncells} cells between '*' as in the header, found {}",
-            if cells.len() > ncells {
-                "more".to_string()
-            } else {
-                cells.len().to_string()
-            }
+            cells.len()
         )));
     }
     let cell = |i: usize| {
@@ -766,5 +768,27 @@ mod tests {
                 .unwrap_err()
                 .short
         );
+    }
+
+    #[test]
+    fn a_row_cut_by_the_end_of_the_input_is_truncated() {
+        let frame = "**************************************************************";
+        let table = format!(
+            "{frame}\n*    Row   * Instance *       Jet.PT *      Jet.Eta *      Jet.Phi *\n{frame}\n\
+             *        0 *        0 *        120.5 *         0.31 *         1.25 *\n\
+             *        1 *        0 *         80.2 *         0.12 *"
+        );
+        let read = |text: &str| {
+            let mut r = Reader::new(text.as_bytes(), "t.txt")?;
+            let mut ev = RecoEvent::default();
+            while r.read_event(&mut ev)? {}
+            Ok::<(), crate::Error>(())
+        };
+        let err = read(&table).unwrap_err();
+        assert!(matches!(err, crate::Error::Truncated { .. }), "{err}");
+        assert!(err.to_string().contains("found 4"), "{err}");
+        // the same short row with more lines after it is a plain parse error
+        let err = read(&format!("{table}\n{frame}\n")).unwrap_err();
+        assert!(matches!(err, crate::Error::Parse { .. }), "{err}");
     }
 }
