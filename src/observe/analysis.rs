@@ -105,7 +105,7 @@ pub struct SelectConfig {
     pub window_fraction: f64,
     /// The jet and track options given explicitly (their command-line names, `--jet-eta-max`):
     /// a sample file that is an observables CSV is refused when there is any (see
-    /// [`refuse_options_for_table`]).
+    /// `refuse_options_for_table`).
     pub observe_given: Vec<String>,
 }
 
