@@ -205,7 +205,14 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             }
             summary.read += 1;
             let numbered = reader.format() != Format::Lhe;
-            check_join_order(inputs, k, event.number, numbered, opts, &mut last_number)?;
+            check_join_order(
+                inputs,
+                k,
+                event.number,
+                numbered,
+                opts.any_order,
+                &mut last_number,
+            )?;
             if summary.read > opts.skip && processes.is_none() {
                 processes = Some(reader.run_info().processes.clone());
             }
@@ -279,7 +286,7 @@ fn check_join_order(
     input: usize,
     number: i64,
     numbered: bool,
-    opts: &ConvertOptions,
+    any_order: bool,
     last: &mut Option<(i64, usize)>,
 ) -> Result<()> {
     if !numbered {
@@ -287,7 +294,7 @@ fn check_join_order(
         return Ok(());
     }
     if let Some((previous, k)) = *last {
-        if k != input && number <= previous && !opts.any_order {
+        if k != input && number <= previous && !any_order {
             return Err(Error::Parse {
                 pos: crate::error::Position {
                     source: inputs[input].as_str().into(),
@@ -406,7 +413,7 @@ fn convert_parallel(
                 input_index,
                 event.number,
                 numbered,
-                opts,
+                opts.any_order,
                 &mut last_number,
             )?;
             if summary.read > opts.skip && processes.is_none() {

@@ -144,7 +144,8 @@ struct Pieces<'a> {
     /// A join's processes, combined: the run written has them (see [`super::Join`]).
     combined_processes: Option<Vec<crate::event::Process>>,
     renumber: bool,
-    opts: &'a ConvertOptions,
+    /// `--any-order`: a join's inputs may restart their numbering.
+    any_order: bool,
     /// Per input: event positions are in the events written (LHE numbers
     /// its events by position), not only in error messages.
     numbered: Vec<bool>,
@@ -241,7 +242,7 @@ impl Pieces<'_> {
             at.input,
             event.number,
             own_numbers,
-            self.opts,
+            self.any_order,
             &mut at.last_number,
         )?;
         at.events += 1;
@@ -437,7 +438,7 @@ pub(super) fn convert(
         combined_xs: join.cross_section,
         combined_processes: join.processes,
         renumber: opts.renumber,
-        opts,
+        any_order: opts.any_order,
         numbered,
         latest: Mutex::new(None),
         end_run: &end_run,

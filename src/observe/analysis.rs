@@ -415,7 +415,7 @@ pub fn yield_table(
         lumi_fb: config.lumi_fb,
         preselection: config
             .preselection
-            .describe_with(&tables.jet_acceptance(config.observe.jet_eta_max)),
+            .describe(&tables.jet_acceptance(config.observe.jet_eta_max)),
         backgrounds: background_totals,
         signals: samples.into_iter().map(|s| s.totals).collect(),
         columns,

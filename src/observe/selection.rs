@@ -69,14 +69,9 @@ impl Preselection {
             && o.m_jj > self.mjj_min
     }
 
-    /// One line describing the cuts, with the jet acceptance |eta| < `jet_eta_max`.
-    pub fn describe(&self, jet_eta_max: f64) -> String {
-        self.describe_with(&format!("|eta| < {jet_eta_max}"))
-    }
-
     /// One line describing the cuts, with the jet acceptance in words (`|eta| < 2.5`; for
     /// observables CSVs the cuts they were made with, which this run does not know).
-    pub fn describe_with(&self, jet_acceptance: &str) -> String {
+    pub fn describe(&self, jet_acceptance: &str) -> String {
         format!(
             ">= 2 jets with pT > {} GeV and {jet_acceptance}, |y*| < {}, m_jj > {} GeV",
             self.jet_pt_min, self.ystar_max, self.mjj_min

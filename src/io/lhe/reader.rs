@@ -673,11 +673,12 @@ impl<R: BufRead> Reader<R> {
                         if is_tag(t, b"scales") {
                             parse_scales(t, &mut extra.scales);
                         }
-                        if !pdf_seen && pdf_fields(t).is_some() {
+                        if let Some(fields) =
+                            pdf_fields(keep.trim_ascii_start()).filter(|_| !pdf_seen)
+                        {
                             // the first `#pdf` line decides, as in Pythia's reader
                             pdf_seen = true;
-                            event.pdf = pdf_fields(keep.trim_ascii_start())
-                                .and_then(|f| parse_pdf_line(f, &run.beams));
+                            event.pdf = parse_pdf_line(fields, &run.beams);
                         }
                         let s = pooled(&mut state.pool, keep);
                         extra.trailer.push(s);
