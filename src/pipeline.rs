@@ -700,6 +700,23 @@ pub(crate) mod ordered {
         chunk: Option<(C::Chunk, C::Ctx)>,
     }
 
+    /// Drop a written buffer so that its memory leaves the process.
+    ///
+    /// glibc serves blocks above its mmap threshold (128 KiB at start) with
+    /// mappings of their own, given back to the kernel when freed; but freeing
+    /// such a block raises the threshold to its size (up to 32 MiB), and from
+    /// then on blocks of that size come from the per-thread arenas, where what
+    /// is freed stays resident. A merge's batch outputs (1-4 MB each, on every
+    /// thread) then kept 85 MB resident on 8 threads for 10 000 events (96 MB
+    /// for 50 000: growing with the input), where 40-56 MB were in use.
+    /// Shrunk to a page first, the block freed is below the threshold, which
+    /// therefore stays where it is. With other allocators this is one cheap
+    /// reallocation.
+    fn release(mut buf: Vec<u8>) {
+        buf.clear();
+        buf.shrink_to(4096);
+    }
+
     struct Finished<R, C: Chunks> {
         seq: u64,
         /// The chunk parsed, the context assumed and the one it left.
@@ -1104,7 +1121,7 @@ pub(crate) mod ordered {
                         );
                         let redone = local.mem.take_kept(Vec::new());
                         d.owner = local.id;
-                        d.bytes = redone;
+                        release(std::mem::replace(&mut d.bytes, redone));
                         d.header = header;
                         d.failure = failure;
                         d.wrote = wrote;
@@ -1163,10 +1180,9 @@ pub(crate) mod ordered {
             if let Some((_, last)) = d.wrote.runs {
                 c.run = Some(last);
             }
-            if let Some(p) = c.pools.get_mut(d.owner) {
-                if p.len() < 2 {
-                    p.push(d.bytes);
-                }
+            match c.pools.get_mut(d.owner) {
+                Some(p) if p.len() < 2 => p.push(d.bytes),
+                _ => release(d.bytes),
             }
             match d.failure {
                 Some(e) => Err(e),
