@@ -23,8 +23,8 @@
 //! - Integers as integers; floats by [`push_f64`] in the chosen
 //!   [`FloatStyle`](crate::io::FloatStyle) (shortest exact by default).
 //! - Every line below [`DELPHES_MAX_LINE`] bytes unless
-//!   [`WriteOptions::no_line_limit`]; a longer line is an [`Error::Usage`] that
-//!   names the event and the line.
+//!   [`WriteOptions::no_line_limit`]; a longer line is an [`Error::Event`] (exit
+//!   3, as for every event the target cannot hold) that names the event and the line.
 //! - A particle attached to no vertex cannot be written: an [`Error::Event`].
 //!
 //! Each event's text is built in one reused buffer and written with one `write_all`.
