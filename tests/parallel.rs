@@ -1372,6 +1372,115 @@ fn weight_ids_given_twice_and_names_hepmc2_cannot_hold_fail_as_on_one_thread() {
     }
 }
 
+/// Two weights of one name, which HepMC3 (and so pyhepmc) refuses, fail in
+/// pieces as on one thread: an LHE id first met at event 250 that is XWGTUP's
+/// name, or one that HepMC3 output writes as an earlier id (`a b` after
+/// `a_b`), is an event the HepMC writers refuse (exit 3: LHE output keeps
+/// both); a HepMC2 `N` line and a HepMC3 `W` line of equal names are bad
+/// input (exit 2).
+#[test]
+fn weight_names_given_twice_fail_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let with_ids = |name: &str, first: &str, later: &str| {
+        let text = edited_lhe(|e, block| {
+            let ids = if e >= 250 { later } else { first };
+            let wgts: String = ids
+                .split(',')
+                .map(|id| format!("<wgt id='{id}'> {e} </wgt>\n"))
+                .collect();
+            block.replace("</event>\n", &format!("<rwgt>\n{wgts}</rwgt>\n</event>\n"))
+        });
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let xwgtup = with_ids("xwgtup.lhe", "b", "b,Weight");
+    let blank = with_ids("blank.lhe", "a_b", "a_b,a b");
+    for skip in [0, 3] {
+        let opts = |to| ConvertOptions {
+            to: Some(to),
+            skip,
+            ..Default::default()
+        };
+        for (to, input, want) in [
+            (Format::HepMC2, &xwgtup, "weights 1 and 3 of 3 are both named 'Weight' (N line)"),
+            (Format::HepMC3, &xwgtup, "weights 1 and 3 of 3 are both named 'Weight': HepMC3 refuses"),
+            (Format::HepMC3, &blank, "weights 2 and 3 of 3 are both named 'a_b' ('a_b' and 'a b' once whitespace is written '_'"),
+        ] {
+            let e = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts(to))
+                .unwrap_err();
+            let name = if to == Format::HepMC2 { "HepMC2" } else { "HepMC3" };
+            let want = format!("{name} output, event {} (number 250): {want}", 250 - skip);
+            assert!(e.contains(&want), "{e}\nexpected {want}");
+        }
+        for (to, input) in [
+            (Format::Lhe, &xwgtup),
+            (Format::HepMC2, &blank),
+            (Format::Lhe, &blank),
+        ] {
+            let s = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts(to));
+            assert!(s.is_ok(), "{input} to {to}: {s:?}");
+        }
+    }
+    // HepMC2: an N line of two equal names at event 30
+    let mut line = 0;
+    let hepmc2 = edited_hepmc2(|e, l| {
+        if l.starts_with("E ") {
+            let mut f: Vec<&str> = l.split(' ').collect();
+            // two weights: the count after the random states
+            let n_rand: usize = f[11].parse().unwrap();
+            f.truncate(12 + n_rand);
+            let names = if e == 30 {
+                "\"x\" \"x\""
+            } else {
+                "\"x\" \"y\""
+            };
+            return Some(format!("{} 2 1.0 2.0\nN 2 {names}", f.join(" ")));
+        }
+        (!l.starts_with("N ")).then(|| l.to_string())
+    });
+    for (k, l) in hepmc2.lines().enumerate() {
+        if l == "N 2 \"x\" \"x\"" {
+            line = k + 1;
+        }
+    }
+    let path = dir.path().join("names.hepmc2");
+    std::fs::write(&path, &hepmc2).unwrap();
+    let input = path.to_str().unwrap().to_string();
+    // HepMC3: a W line of two equal names between events 20 and 21
+    let one = dir.path().join("one.hepmc3");
+    let opts = ConvertOptions {
+        to: Some(Format::HepMC3),
+        ..Default::default()
+    };
+    let ok = dir.path().join("ok.hepmc2");
+    std::fs::write(&ok, hepmc2.replace("N 2 \"x\" \"x\"", "N 2 \"x\" \"y\"")).unwrap();
+    let ok = ok.to_str().unwrap().to_string();
+    convert::convert(&[ok], one.to_str().unwrap(), &opts).unwrap();
+    let text = std::fs::read_to_string(&one).unwrap();
+    let e21 = text.match_indices("\nE ").nth(20).unwrap().0 + 1;
+    let hepmc3 = format!("{}W x\\|x\n{}", &text[..e21], &text[e21..]);
+    let line3 = hepmc3[..e21].matches('\n').count() + 1;
+    let path3 = dir.path().join("names.hepmc3");
+    std::fs::write(&path3, &hepmc3).unwrap();
+    let input3 = path3.to_str().unwrap().to_string();
+    for to in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
+        let opts = ConvertOptions {
+            to: Some(to),
+            ..Default::default()
+        };
+        for (input, line, event) in [
+            (&input, line, " (event 30): N line:"),
+            (&input3, line3, " (event 20):"),
+        ] {
+            let e = convert_in_pieces(dir.path(), std::slice::from_ref(input), "out", &opts)
+                .unwrap_err();
+            let want = format!("{input}:{line}{event} weights 1 and 2 are both named 'x'");
+            assert!(e.contains(&want), "{e}\nexpected {want}");
+        }
+    }
+}
+
 /// Weight names that change within one input (HepMC2: an `N` line naming
 /// another weight at event 3; HepMC3: a `W` line between events 20 and 21)
 /// are bad input, named by file, line and event (exit 2), the same in

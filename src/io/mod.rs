@@ -375,6 +375,22 @@ pub fn output_event_context(format: Format, index: u64, number: i64) -> String {
     format!("{}{index} (number {number})", output_event_prefix(format))
 }
 
+/// The first weight name given twice in `names`: the 0-based places of its
+/// first and second copies. HepMC3 refuses a run with two weights of one name
+/// (`GenRunInfo::set_weight_names` throws, for its HepMC3 and HepMC2 readers
+/// alike, and so does pyhepmc), so the HepMC writers refuse to write such
+/// names and our HepMC readers to read them. Called only when the names
+/// change, never per event.
+pub fn duplicate_weight_name<S: AsRef<str>>(names: &[S]) -> Option<(usize, usize)> {
+    let mut seen = std::collections::HashMap::with_capacity(names.len());
+    for (k, name) in names.iter().enumerate() {
+        if let Some(first) = seen.insert(name.as_ref(), k) {
+            return Some((first, k));
+        }
+    }
+    None
+}
+
 /// What to do about a line too long for Delphes, by its kind (the line's
 /// first letter): lines that hold the weights or their names (`E` in
 /// HepMC2, `W`, `N`, `C`) get shorter with fewer weights; other lines

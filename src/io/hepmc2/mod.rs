@@ -58,7 +58,9 @@
 //!   HepMC3's `WriterAsciiHepMC2`/`ReaderAsciiHepMC2` (and so pyhepmc) do, so
 //!   a `\` is one backslash both ways. A name holding `"` cannot be written
 //!   (an event error that suggests HepMC3 output); line ends inside names are
-//!   written as spaces.
+//!   written as spaces. Two weights of one name are refused both ways (an
+//!   error naming the `N` line on reading, an event error on writing), as
+//!   HepMC3 refuses them (`GenRunInfo::set_weight_names`).
 //! - HepMC2 cannot carry the HepMC3 event position, attributes or LHE extras:
 //!   the writer leaves them out.
 

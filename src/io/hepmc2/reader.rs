@@ -1017,7 +1017,8 @@ struct NamesLine<'a> {
 /// HepMC 2.06 stops reading otherwise (`GenEvent::read_weight_names` sets
 /// the stream's badbit), and a name without its weight, or a weight
 /// without its name, has no place in the model (the writers would have to
-/// drop or invent names).
+/// drop or invent names). A name given twice is an error: HepMC3's reader
+/// refuses it (`GenRunInfo::set_weight_names`).
 fn parse_n_line(c: &mut Cursor<'_>, line: NamesLine<'_>) -> Result<bool, Fail> {
     let NamesLine {
         names,
@@ -1086,7 +1087,19 @@ fn parse_n_line(c: &mut Cursor<'_>, line: NamesLine<'_>) -> Result<bool, Fail> {
         changed = true;
         names.truncate(n);
     }
-    c.end().map(|()| changed)
+    c.end()?;
+    // (names that did not change were checked when they did)
+    if changed {
+        if let Some((a, b)) = crate::io::duplicate_weight_name(names) {
+            return Err(Fail::Message(format!(
+                "weights {} and {} are both named '{}': HepMC3 refuses two weights of one name (GenRunInfo::set_weight_names), and one could not be told from the other",
+                a + 1,
+                b + 1,
+                names[b]
+            )));
+        }
+    }
+    Ok(changed)
 }
 
 fn parse_u_line(c: &mut Cursor<'_>, event: &mut Event) -> Result<(), Fail> {

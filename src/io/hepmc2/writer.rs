@@ -75,6 +75,11 @@ struct Scratch {
     write_index: Vec<u32>,
     seen_particles: BarcodeMap,
     seen_vertices: BarcodeMap,
+    /// The names of the last `N` line checked for a name given twice, and its
+    /// count: the line is written for every event, its names change seldom,
+    /// so they are compared (as cheap as writing them) and checked only when
+    /// they changed.
+    checked_names: (Vec<String>, usize),
 }
 
 impl<W: Write> Writer<W> {
@@ -90,6 +95,7 @@ impl<W: Write> Writer<W> {
                 write_index: Vec::new(),
                 seen_particles: BarcodeMap::new(1),
                 seen_vertices: BarcodeMap::new(-1),
+                checked_names: (Vec::new(), 0),
             }),
         }
     }
@@ -142,6 +148,37 @@ impl<W: Write> Writer<W> {
             ),
             message: message.into(),
         }
+    }
+
+    /// Refuse an `N` line whose names (`run`'s first `n_w`, `w<k>` for those
+    /// missing) hold one name twice: HepMC3's HepMC2 reader refuses the file
+    /// (`GenRunInfo::set_weight_names`: "Duplicate weight name"). Checked only
+    /// when the names differ from those last checked.
+    fn check_names(&mut self, event: &Event, run: &RunInfo, n_w: usize) -> Result<()> {
+        let named = &run.weight_names[..n_w.min(run.weight_names.len())];
+        let (checked, count) = &self.scratch.checked_names;
+        if *count == n_w && checked[..] == *named {
+            return Ok(());
+        }
+        let written: Vec<std::borrow::Cow<'_, str>> = (0..n_w)
+            .map(|k| match named.get(k) {
+                Some(name) => name.as_str().into(),
+                None => format!("w{k}").into(),
+            })
+            .collect();
+        if let Some((a, b)) = crate::io::duplicate_weight_name(&written) {
+            return Err(self.event_error(
+                event,
+                format!(
+                    "weights {} and {} of {n_w} are both named '{}' (N line): HepMC3 refuses two weights of one name (GenRunInfo::set_weight_names)",
+                    a + 1,
+                    b + 1,
+                    written[b]
+                ),
+            ));
+        }
+        self.scratch.checked_names = (named.to_vec(), n_w);
+        Ok(())
     }
 
     /// Place every particle in write order and decide whether the stored barcodes can be used.
@@ -287,6 +324,13 @@ impl<W: Write> Writer<W> {
                 self.event_error(event, "too many particles or vertices for HepMC2 barcodes")
             );
         }
+        let n_w = self
+            .options
+            .max_weights
+            .map_or(event.weights.len(), |m| m.min(event.weights.len()));
+        if !run.weight_names.is_empty() && n_w > 0 {
+            self.check_names(event, run, n_w)?;
+        }
         let particle_bc = |i: usize| -> i32 {
             if stored {
                 event.particles[i].barcode
@@ -359,10 +403,6 @@ impl<W: Write> Writer<W> {
             out.push(b' ');
             push_int(out, r);
         }
-        let n_w = self
-            .options
-            .max_weights
-            .map_or(event.weights.len(), |m| m.min(event.weights.len()));
         out.push(b' ');
         push_int(out, n_w);
         for &w in &event.weights[..n_w] {

@@ -111,6 +111,9 @@
 //! - Whitespace inside a weight name becomes `_`: HepMC3's reader splits
 //!   names at whitespace and then rejects every event. Newlines in weight
 //!   names and tool fields cannot be represented (they are the separators).
+//!   Two names written alike (equal, or equal once whitespace is `_`) are an
+//!   event error: HepMC3 refuses two weights of one name
+//!   (`GenRunInfo::set_weight_names`).
 //! - The header declares the weight names of the first event's run. When a
 //!   later event's run has more (names met in the middle of an input), a
 //!   `W` line of all its names comes right before that event, as HepMC3

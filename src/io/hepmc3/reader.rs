@@ -320,6 +320,13 @@ impl<R: BufRead> Reader<R> {
                         self.run.weight_names.clear();
                     }
                     self.ws_names = None;
+                    if let Some((a, b)) = crate::io::duplicate_weight_name(&self.run.weight_names) {
+                        return Err(self.lines.error(duplicate_names(
+                            a,
+                            b,
+                            &self.run.weight_names[b],
+                        )));
+                    }
                     if self.run.weight_names.len() == 1 && names.split_whitespace().nth(1).is_some()
                     {
                         self.ws_names =
@@ -571,6 +578,10 @@ impl<R: BufRead> Reader<R> {
             if event.weights.len() == names.len()
                 && event.weights.len() != self.run.weight_names.len()
             {
+                if let Some((a, b)) = crate::io::duplicate_weight_name(&names) {
+                    // (the names line is the run's, before this event)
+                    return Err(self.lines.error(duplicate_names(a, b, &names[b])));
+                }
                 self.run.weight_names = names;
             }
         }
@@ -1791,6 +1802,15 @@ fn optional_position(
             show(tok)
         ))),
     }
+}
+
+/// The error for weight names `a` and `b` (0-based) of a `W` line, both `name`.
+fn duplicate_names(a: usize, b: usize, name: &str) -> String {
+    format!(
+        "weights {} and {} are both named '{name}': HepMC3 refuses two weights of one name (GenRunInfo::set_weight_names), and one could not be told from the other",
+        a + 1,
+        b + 1
+    )
 }
 
 #[cfg(test)]

@@ -498,22 +498,48 @@ impl Lines<'_> {
         Ok(())
     }
 
-    /// The run's `W` line of weight names (none when there are none).
+    /// The run's `W` line of weight names (none when there are none). Two
+    /// names written alike (equal, or equal once whitespace is `_`: `a b` and
+    /// `a_b`) are an error: HepMC3's reader refuses the file
+    /// (`GenRunInfo::set_weight_names`: "Duplicate weight name"). The line is
+    /// written only when the names change (the header, names that grew), so
+    /// the check costs nothing per event.
     fn weight_names(&mut self, names: &[String]) -> Result<(), String> {
         if names.is_empty() {
             return Ok(());
         }
+        // HepMC3 splits names at whitespace: keep each name one word.
+        let words: Vec<String> = names
+            .iter()
+            .map(|name| {
+                name.chars()
+                    .map(|c| if c.is_whitespace() { '_' } else { c })
+                    .collect()
+            })
+            .collect();
+        if let Some((a, b)) = crate::io::duplicate_weight_name(&words) {
+            let written = if names[a] == names[b] {
+                String::new()
+            } else {
+                format!(
+                    " ('{}' and '{}' once whitespace is written '_', as HepMC3 needs)",
+                    names[a], names[b]
+                )
+            };
+            return Err(format!(
+                "weights {} and {} of {} are both named '{}'{written}: HepMC3 refuses two weights of one name (GenRunInfo::set_weight_names)",
+                a + 1,
+                b + 1,
+                names.len(),
+                words[b]
+            ));
+        }
         let start = self.buf.len();
         self.buf.push(b'W');
-        for (i, name) in names.iter().enumerate() {
+        for (i, word) in words.iter().enumerate() {
             self.buf
                 .extend_from_slice(if i == 0 { b" " } else { b"\\|" });
-            // HepMC3 splits names at whitespace: keep each name one word.
-            let word: String = name
-                .chars()
-                .map(|c| if c.is_whitespace() { '_' } else { c })
-                .collect();
-            escape_into(self.buf, &word);
+            escape_into(self.buf, word);
         }
         self.end_line(start)
     }
