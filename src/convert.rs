@@ -103,6 +103,9 @@ pub struct ConvertSummary {
     pub inputs: u64,
     /// Reading stopped at the end of the selection (`-n`, `--chunk`), before the end of the inputs.
     pub stopped_early: bool,
+    /// The warning for a run written whose XWGTUP got another name than `Weight`
+    /// ([`crate::io::lhe::xwgtup_warning`]), for the tool to print.
+    pub xwgtup_warning: Option<String>,
 }
 
 impl ConvertSummary {
@@ -253,6 +256,7 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
     };
     check_accounting(&summary, opts)?;
     writer.finish(&run)?;
+    summary.xwgtup_warning = io::lhe::xwgtup_warning(&run, format);
     Ok(summary)
 }
 
@@ -460,6 +464,10 @@ fn convert_parallel(
         |_| Ok(()),
         &end_run,
     )?;
+    summary.xwgtup_warning = end_run.lock().ok().and_then(|g| {
+        g.as_deref()
+            .and_then(|r| io::lhe::xwgtup_warning(r, format))
+    });
     Ok(summary)
 }
 

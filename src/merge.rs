@@ -386,6 +386,9 @@ pub struct MergeStats {
     /// Events of the production file, when it was read to its end (`None` when `-n` or the
     /// chunk's end stopped the reading first): what [`MergeStats::skip_past_end`] names.
     pub production_events: Option<u64>,
+    /// The warning for a production run whose XWGTUP got another name than `Weight`
+    /// ([`crate::io::lhe::xwgtup_warning`]), for the tool to print.
+    pub xwgtup_warning: Option<String>,
 }
 
 /// Keep in `worst` whichever of it and `new` has the larger `key`; at equal
@@ -455,6 +458,9 @@ impl MergeStats {
     /// Combine the totals of two runs (chunks).
     pub fn merge(&mut self, o: &MergeStats) {
         self.production_events = self.production_events.max(o.production_events);
+        if self.xwgtup_warning.is_none() {
+            self.xwgtup_warning.clone_from(&o.xwgtup_warning);
+        }
         self.events_in += o.events_in;
         self.events_out += o.events_out;
         self.n_skipped += o.n_skipped;

@@ -401,6 +401,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
         None => AnyWriter::new(Output::create(&job.output, false)?, job.format, job.write)?,
     };
     w.finish(&run)?;
+    stats.xwgtup_warning = crate::io::lhe::xwgtup_warning(&run, job.format);
     Ok(stats)
 }
 
@@ -523,6 +524,10 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
         &end_run,
     )?;
     stats.production_events = production_events;
+    stats.xwgtup_warning = end_run.lock().ok().and_then(|g| {
+        g.as_deref()
+            .and_then(|r| crate::io::lhe::xwgtup_warning(r, job.format))
+    });
     Ok(stats)
 }
 

@@ -742,6 +742,92 @@ fn a_weight_name_hepmc2_cannot_hold_exits_3() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// An `<initrwgt>` id `Weight` (the name XWGTUP gets) renames XWGTUP: the HepMC output has
+/// `XWGTUP` and `Weight`, exit 0, with one warning that says so (none with `-q`, none for LHE
+/// output), from quirk-convert and quirk-merge, on any thread count. An id `Weight` first met
+/// in an event (no `<initrwgt>`) leaves two weights of one name, which HepMC3 refuses: exit 3
+/// naming the name (the output had `W Weight\|Weight`, exit 0), while LHE output keeps it.
+#[test]
+fn an_lhe_weight_id_named_weight_renames_xwgtup_or_is_refused() {
+    let dir = tempdir();
+    let undeclared = lhe_with_weight_id("Weight");
+    let declared = undeclared.replacen(
+        "<header>\n",
+        "<header>\n<initrwgt>\n<weight id='Weight'> d </weight>\n</initrwgt>\n",
+        1,
+    );
+    let undeclared = file(dir.path(), "u.lhe", undeclared);
+    let declared = file(dir.path(), "d.lhe", declared);
+    let warning = "warning: an LHE weight id declared in <initrwgt> is 'Weight', the name XWGTUP (the event weight) gets: XWGTUP is named 'XWGTUP' instead";
+    for threads in ["1", "2"] {
+        for (ext, names) in [
+            ("hepmc3", "\nW XWGTUP\\|Weight\n"),
+            ("hepmc2", "\nN 2 \"XWGTUP\" \"Weight\"\n"),
+        ] {
+            let out = dir.path().join(format!("d.{ext}"));
+            let r = run(
+                CONVERT,
+                &[path_str(&declared), path_str(&out), "--threads", threads],
+            );
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert_eq!(r.stderr.matches(warning).count(), 1, "{}", r.stderr);
+            assert!(std::fs::read_to_string(&out).unwrap().contains(names));
+            let r = run(
+                CONVERT,
+                &[
+                    path_str(&declared),
+                    path_str(&out),
+                    "--threads",
+                    threads,
+                    "-q",
+                ],
+            );
+            assert_eq!((r.code, r.stderr.as_str()), (Some(0), ""));
+            let r = run(
+                MERGE,
+                &[
+                    path_str(&declared),
+                    "--efrac",
+                    "0.5",
+                    "--threads",
+                    threads,
+                    "-o",
+                    path_str(&out),
+                ],
+            );
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert_eq!(r.stderr.matches(warning).count(), 1, "{}", r.stderr);
+            assert!(std::fs::read_to_string(&out).unwrap().contains(names));
+            let out = dir.path().join(format!("u.{ext}"));
+            let r = run(
+                CONVERT,
+                &[path_str(&undeclared), path_str(&out), "--threads", threads],
+            );
+            assert_eq!(r.code, Some(3), "{}", r.stderr);
+            assert!(
+                r.stderr
+                    .contains("weights 1 and 2 of 2 are both named 'Weight'"),
+                "{}",
+                r.stderr
+            );
+            assert!(!out.exists());
+        }
+        let out = dir.path().join("out.lhe");
+        for input in [&undeclared, &declared] {
+            let r = run(
+                CONVERT,
+                &[path_str(input), path_str(&out), "--threads", threads],
+            );
+            assert_eq!(r.code, Some(0), "{}", r.stderr);
+            assert!(!r.stderr.contains("warning"), "{}", r.stderr);
+            assert!(std::fs::read_to_string(&out)
+                .unwrap()
+                .contains("<wgt id=\"Weight\"> 0.5 </wgt>"));
+        }
+    }
+    assert!(part_files(dir.path()).is_empty());
+}
+
 // ---------------------------------------------------------------------------
 // Accounting
 

@@ -961,6 +961,103 @@ fn a_weight_given_twice_in_an_event_is_an_error() {
     assert_eq!(e[2].weights, [2.0, 6.0, 5.0, 4.0, 5.0]);
 }
 
+/// An id declared twice in one `<initrwgt>` is bad input: `<wgt id>` values are placed by id,
+/// so one weight would get both values or neither. The error names the file, the line of the
+/// second declaration and the id (the file was read, and HepMC output got two weights of one
+/// name). A later `<initrwgt>` that repeats the ids, as files repeat the header's block in
+/// `<init>`, is skipped as before; and either block can hold the repeat, in the header or in
+/// `<init>`.
+#[test]
+fn a_weight_id_declared_twice_in_one_initrwgt_is_an_error() {
+    let init = "<init>\n 2212 2212 6500 6500 0 0 0 0 3 1\n 1 0.1 1 1\n";
+    let event = "<event>\n 2 1 2 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n<rwgt>\n<wgt id='a'> 1 </wgt>\n</rwgt>\n</event>\n</LesHouchesEvents>\n";
+    let block = |ids: &[&str]| {
+        let weights: String = ids
+            .iter()
+            .map(|id| format!("<weight id=\"{id}\"> {id} </weight>\n"))
+            .collect();
+        format!("<initrwgt>\n<weightgroup name='g'>\n{weights}</weightgroup>\n</initrwgt>\n")
+    };
+    let twice = block(&["a", "b", "a"]);
+    let cases = [
+        // (the text, the line of the second declaration, of the first)
+        (format!("<LesHouchesEvents version=\"3.0\">\n<header>\n{twice}</header>\n{init}</init>\n{event}"), 7, 5),
+        (format!("<LesHouchesEvents version=\"3.0\"><header>\n<!-- c -->\n{twice}</header>\n{init}</init>\n{event}"), 7, 5),
+        (format!("<LesHouchesEvents version=\"3.0\">\n{init}<!-- c -->\n{twice}</init>\n{event}"), 10, 8),
+    ];
+    for (text, line, first) in cases {
+        let err = read_bytes(text.as_bytes(), "ids.lhe").unwrap_err();
+        assert!(matches!(err, Error::Parse { .. }), "{err}");
+        let want = format!("ids.lhe:{line}: the weight id 'a' is declared twice in one <initrwgt> (first at line {first})");
+        assert!(err.to_string().starts_with(&want), "{err}\nexpected {want}");
+    }
+    // the same block in the header and in <init>: read, each id once
+    let once = block(&["a", "b"]);
+    let text = format!("<LesHouchesEvents version=\"3.0\">\n<header>\n{once}</header>\n{init}{once}</init>\n{event}");
+    let (run, events) = read_bytes(text.as_bytes(), "ids.lhe").unwrap();
+    assert_eq!(run.weight_names, ["Weight", "a", "b"]);
+    assert_eq!(events[0].weights[1], 1.0);
+}
+
+/// An `<initrwgt>` id `Weight`, the name XWGTUP gets, is a valid LHE file: XWGTUP is then named
+/// `XWGTUP`, or the first of `XWGTUP_2`, `XWGTUP_3`, .. that no id takes, also with blanks
+/// written `_` (HepMC3 output); the values stay where they were, and LHE output is unchanged
+/// (it does not name XWGTUP). Without a declared `Weight` the name stays `Weight`.
+#[test]
+fn a_declared_weight_id_named_weight_renames_xwgtup() {
+    let file = |ids: &[&str]| {
+        let weights: String = ids
+            .iter()
+            .map(|id| format!("<weight id='{id}'>d</weight>\n"))
+            .collect();
+        let wgts: String = ids
+            .iter()
+            .enumerate()
+            .map(|(k, id)| format!("<wgt id='{id}'> {} </wgt>\n", k + 2))
+            .collect();
+        format!("<LesHouchesEvents version=\"3.0\">\n<header>\n<initrwgt>\n{weights}</initrwgt>\n</header>\n<init>\n 2212 2212 6500 6500 0 0 0 0 3 1\n 1 0.1 1 1\n</init>\n<event>\n 2 1 0.5 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n<rwgt>\n{wgts}</rwgt>\n</event>\n</LesHouchesEvents>\n")
+    };
+    for (ids, xwgtup) in [
+        (&["Weight"][..], "XWGTUP"),
+        (&["a", "Weight", "XWGTUP"][..], "XWGTUP_2"),
+        (&["XWGTUP", "XWGTUP 2", "Weight"][..], "XWGTUP_3"),
+        (&["XWGTUP", "a"][..], "Weight"),
+    ] {
+        let text = file(ids);
+        let (run, events) = read_bytes(text.as_bytes(), "w.lhe").unwrap();
+        let mut want = vec![xwgtup.to_string()];
+        want.extend(ids.iter().map(|s| s.to_string()));
+        assert_eq!(run.weight_names, want);
+        let values: Vec<f64> = (0..=ids.len())
+            .map(|k| if k == 0 { 0.5 } else { k as f64 + 1.0 })
+            .collect();
+        assert_eq!(events[0].weights, values);
+        assert_eq!(
+            io::lhe::xwgtup_renamed(&run),
+            (xwgtup != "Weight").then_some(xwgtup)
+        );
+        let back = write_lhe(&run, &events);
+        let (run2, events2) = read_bytes(&back, "back.lhe").unwrap();
+        assert_eq!(run2.weight_names, run.weight_names);
+        assert_eq!(events2[0].weights, events[0].weights);
+    }
+}
+
+/// An id first met in an event that is XWGTUP's name gets a slot of its own, never XWGTUP's
+/// (slot 0 is in no id map, and the guess of the next slot starts at 1): the event keeps both
+/// values, and the names are what the HepMC writers then refuse.
+#[test]
+fn an_undeclared_weight_id_named_weight_does_not_take_xwgtups_slot() {
+    let event = |e: usize| {
+        format!("<event>\n 2 1 0.{e} 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n<rwgt>\n<wgt id='Weight'> {e} </wgt>\n<wgt id='a'> 7 </wgt>\n</rwgt>\n</event>\n")
+    };
+    let text = format!("<LesHouchesEvents version=\"3.0\">\n<init>\n 2212 2212 6500 6500 0 0 0 0 3 1\n 1 0.1 1 1\n</init>\n{}{}</LesHouchesEvents>\n", event(1), event(2));
+    let (run, events) = read_bytes(text.as_bytes(), "u.lhe").unwrap();
+    assert_eq!(run.weight_names, ["Weight", "Weight", "a"]);
+    assert_eq!(events[0].weights, [0.1, 1.0, 7.0]);
+    assert_eq!(events[1].weights, [0.2, 2.0, 7.0]);
+}
+
 #[test]
 fn inconsistent_mother_ranges_are_kept_raw() {
     // Particle 5 names 3..4 as mothers while 4 already decayed alone into 6 (seen in NLO files),

@@ -1481,6 +1481,78 @@ fn weight_names_given_twice_fail_as_on_one_thread() {
     }
 }
 
+/// An `<initrwgt>` id `Weight`, the name XWGTUP gets, renames XWGTUP from the header alone:
+/// every piece writes the names of one thread (the same bytes, and the same summary with its
+/// warning, none for LHE output); an id declared twice in one `<initrwgt>` is the same error.
+#[test]
+fn a_declared_weight_id_named_weight_converts_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let declaring = |name: &str, ids: &[&str]| {
+        let weights: String = ids
+            .iter()
+            .map(|id| format!("<weight id='{id}'>{id}</weight>\n"))
+            .collect();
+        let text = edited_lhe(|e, block| {
+            block.replace(
+                "</event>\n",
+                &format!("<rwgt>\n<wgt id='b'> {e} </wgt>\n<wgt id='Weight'> 0.5 </wgt>\n</rwgt>\n</event>\n"),
+            )
+        })
+        .replacen("</init>\n", &format!("<initrwgt>\n{weights}</initrwgt>\n</init>\n"), 1);
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let input = declaring("w.lhe", &["b", "Weight"]);
+    for to in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
+        for skip in [0, 3] {
+            let opts = ConvertOptions {
+                to: Some(to),
+                skip,
+                ..Default::default()
+            };
+            let s =
+                convert_in_pieces(dir.path(), std::slice::from_ref(&input), "out", &opts).unwrap();
+            assert_eq!(s.written, 300 - skip);
+            let warning = s.xwgtup_warning.unwrap_or_default();
+            if to == Format::Lhe {
+                assert_eq!(warning, "");
+            } else {
+                assert!(
+                    warning.contains("XWGTUP is named 'XWGTUP' instead"),
+                    "{warning}"
+                );
+            }
+        }
+    }
+    let out = dir.path().join("one.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&input),
+        out.to_str().unwrap(),
+        &Default::default(),
+    )
+    .unwrap();
+    assert!(std::fs::read_to_string(&out)
+        .unwrap()
+        .contains("\nW XWGTUP\\|b\\|Weight\n"));
+    let twice = declaring("twice.lhe", &["b", "Weight", "b"]);
+    let text = std::fs::read_to_string(&twice).unwrap();
+    let line = text[..text.rfind("<weight id='b'>").unwrap()]
+        .matches('\n')
+        .count()
+        + 1;
+    let opts = ConvertOptions {
+        to: Some(Format::HepMC3),
+        ..Default::default()
+    };
+    let e = convert_in_pieces(dir.path(), std::slice::from_ref(&twice), "out", &opts).unwrap_err();
+    let want = format!(
+        "{twice}:{line}: the weight id 'b' is declared twice in one <initrwgt> (first at line {})",
+        line - 2
+    );
+    assert!(e.contains(&want), "{e}\nexpected {want}");
+}
+
 /// Weight names that change within one input (HepMC2: an `N` line naming
 /// another weight at event 3; HepMC3: a `W` line between events 20 and 21)
 /// are bad input, named by file, line and event (exit 2), the same in

@@ -151,6 +151,9 @@ fn run(args: Args) -> anyhow::Result<()> {
         if let Some(warning) = summary.skip_past_end(args.skip) {
             cli::stderr_line(format_args!("quirk-convert: {warning}"));
         }
+        if let Some(warning) = &summary.xwgtup_warning {
+            cli::stderr_line(format_args!("quirk-convert: {warning}"));
+        }
     }
     Ok(())
 }

@@ -179,6 +179,9 @@ fn run(args: Args) -> anyhow::Result<()> {
         if let Some(warning) = stats.skip_past_end(args.skip) {
             cli::stderr_line(format_args!("quirk-merge: {warning}"));
         }
+        if let Some(warning) = &stats.xwgtup_warning {
+            cli::stderr_line(format_args!("quirk-merge: {warning}"));
+        }
     }
     Ok(())
 }

@@ -676,6 +676,10 @@ pub(super) fn convert(
         skipped: read - written,
         inputs: opened,
         stopped_early: false,
+        xwgtup_warning: end_run.lock().ok().and_then(|g| {
+            g.as_deref()
+                .and_then(|r| crate::io::lhe::xwgtup_warning(r, format))
+        }),
     };
     work.redone = pieces.redone.into_inner();
     Ok((summary, work))

@@ -375,6 +375,14 @@ pub fn output_event_context(format: Format, index: u64, number: i64) -> String {
     format!("{}{index} (number {number})", output_event_prefix(format))
 }
 
+/// `name` as the HepMC3 writer writes it, one word: HepMC3's reader splits
+/// names at whitespace, so every whitespace character is written `_`.
+pub(crate) fn hepmc3_weight_name(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_whitespace() { '_' } else { c })
+        .collect()
+}
+
 /// The first weight name given twice in `names`: the 0-based places of its
 /// first and second copies. HepMC3 refuses a run with two weights of one name
 /// (`GenRunInfo::set_weight_names` throws, for its HepMC3 and HepMC2 readers

@@ -511,11 +511,7 @@ impl Lines<'_> {
         // HepMC3 splits names at whitespace: keep each name one word.
         let words: Vec<String> = names
             .iter()
-            .map(|name| {
-                name.chars()
-                    .map(|c| if c.is_whitespace() { '_' } else { c })
-                    .collect()
-            })
+            .map(|name| crate::io::hepmc3_weight_name(name))
             .collect();
         if let Some((a, b)) = crate::io::duplicate_weight_name(&words) {
             let written = if names[a] == names[b] {

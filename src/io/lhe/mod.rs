@@ -31,7 +31,37 @@ pub mod writer;
 pub use reader::Reader;
 pub use writer::Writer;
 
+use crate::event::RunInfo;
 use std::borrow::Cow;
+
+/// The name the [`Reader`] gives XWGTUP, the event weight (`RunInfo::weight_names[0]`),
+/// unless an id declared in `<initrwgt>` is that name: XWGTUP is then named `XWGTUP` (or
+/// `XWGTUP_2`, `XWGTUP_3`, .. when ids take those too; see [`xwgtup_renamed`]).
+pub const XWGTUP_NAME: &str = "Weight";
+
+/// The name XWGTUP got in `run` (read from LHE) when it is not [`XWGTUP_NAME`], taken by a
+/// weight id of `<initrwgt>`: what the tools warn about, since the name differs from the
+/// usual one. `None` for other runs.
+pub fn xwgtup_renamed(run: &RunInfo) -> Option<&str> {
+    run.lhe.as_ref()?;
+    run.weight_names
+        .first()
+        .map(String::as_str)
+        .filter(|&name| name != XWGTUP_NAME)
+}
+
+/// The warning for a run whose XWGTUP was renamed ([`xwgtup_renamed`]) written to `format`,
+/// `None` for others and for LHE output (which does not name XWGTUP).
+pub fn xwgtup_warning(run: &RunInfo, format: crate::io::Format) -> Option<String> {
+    if format == crate::io::Format::Lhe {
+        return None;
+    }
+    xwgtup_renamed(run).map(|name| {
+        format!(
+            "warning: an LHE weight id declared in <initrwgt> is '{XWGTUP_NAME}', the name XWGTUP (the event weight) gets: XWGTUP is named '{name}' instead (a HepMC file cannot have two weights of one name)"
+        )
+    })
+}
 
 /// True when `text` starts with the tag `<name` (or `</name` when `name` starts
 /// with `/`) followed by `>`, `/`, whitespace or the end: `<event>` and

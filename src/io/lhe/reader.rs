@@ -26,8 +26,16 @@
 //! - Text after `</LesHouchesEvents>` is kept in `epilogue` (a second `<LesHouchesEvents>` there
 //!   is an error: concatenated documents are not read).
 //!
-//! **Weights.** `RunInfo.weight_names[0]` is `"Weight"` (XWGTUP), followed by the ids declared in
-//! `<initrwgt>`, in declaration order. `<rwgt><wgt id=..>` values are placed by id (one per line
+//! **Weights.** `RunInfo.weight_names[0]` is [`XWGTUP_NAME`], `"Weight"` (XWGTUP), followed by
+//! the ids declared in `<initrwgt>`, in declaration order. When a declared id is `Weight`,
+//! XWGTUP is named `XWGTUP` instead, or the first of `XWGTUP_2`, `XWGTUP_3`, .. that no id
+//! takes (also once blanks are `_`, as HepMC3 output writes them): a HepMC file cannot have two
+//! weights of one name, and the declared ids alone decide it, so every chunk, piece and joined
+//! input agrees ([`super::xwgtup_warning`] is the tools' warning). An id first met in an event
+//! that is XWGTUP's name is appended like any other (LHE output keeps it; HepMC output refuses
+//! the two equal names). An id declared twice in one `<initrwgt>` is an error naming the line of
+//! the second declaration; one that an earlier `<initrwgt>` declared is skipped (files repeat
+//! the header's block inside `<init>`). `<rwgt><wgt id=..>` values are placed by id (one per line
 //! or all on one line; an id given twice in one event, also through a `<weights>` value named
 //! `weights_<k>`, is an error: one of its values would be lost). A positional `<weights>` block
 //! is named by the declared ids when its count
@@ -97,8 +105,10 @@
 //! there too; the end of input between events is accepted without `</LesHouchesEvents>`
 //! (files still being written). NUP is never used to reserve more than a little memory.
 
-use super::{attribute, event_tag, is_tag, tag_attributes, tag_end, unescape, Attributes};
-use crate::error::{Error, Result};
+use super::{
+    attribute, event_tag, is_tag, tag_attributes, tag_end, unescape, Attributes, XWGTUP_NAME,
+};
+use crate::error::{Error, Position, Result};
 use crate::event::{
     Beam, CrossSection, Event, LheEventExtra, LheRunExtra, Particle, ParticleId, PdfInfo, Process,
     RunInfo, Tool, Vertex, VertexId,
@@ -230,25 +240,52 @@ impl<R: BufRead> Reader<R> {
         let mut lines = LineReader::new(inner, source);
         let mut run = RunInfo::default();
         let mut extra = LheRunExtra::default();
-        let init_line = read_header(&mut lines, &mut run, &mut extra)?;
-        let after_init = read_init(&mut lines, &init_line, &mut run, &mut extra)?;
+        let (init_line, header_line) = read_header(&mut lines, &mut run, &mut extra)?;
+        let mut trailer_lines = Vec::new();
+        let after_init = read_init(
+            &mut lines,
+            &init_line,
+            &mut run,
+            &mut extra,
+            &mut trailer_lines,
+        )?;
 
-        let mut ids = Vec::new();
+        let mut ids = Declared::default();
         let init_text = extra.init_trailer.join("\n");
-        for text in [&extra.header, &init_text] {
+        // the header's lines follow each other in the file, the init text's do not
+        let header_lines = |k: usize| header_line + k as u64;
+        let init_lines = |k: usize| trailer_lines.get(k).copied().unwrap_or(0);
+        let texts: [(&str, &dyn Fn(usize) -> u64); 2] =
+            [(&extra.header, &header_lines), (&init_text, &init_lines)];
+        for (text, file_line) in texts {
+            // the file line of byte `at` of `text`
+            let line_of =
+                |at: usize| file_line(memchr::memchr_iter(b'\n', &text.as_bytes()[..at]).count());
             parse_initrwgt(
                 text,
                 &mut extra.weight_groups,
                 &mut extra.weight_descriptions,
                 &mut ids,
-            );
+            )
+            .map_err(|(at, first, id)| Error::Parse {
+                pos: Position {
+                    source: lines.source().clone(),
+                    line: line_of(at),
+                    event: 0,
+                },
+                message: format!(
+                    "the weight id '{id}' is declared twice in one <initrwgt> (first at line {}): <wgt id> values are placed by id, so the two weights could not be told apart",
+                    line_of(first)
+                ),
+            })?;
         }
+        let ids = ids.ids;
         parse_generators(&init_text, &mut run.tools);
         parse_generators(&extra.header, &mut run.tools);
         parse_cards(&extra.header, &mut extra.cards);
 
         let mut weight_slots = HashMap::new();
-        run.weight_names.push("Weight".to_string());
+        run.weight_names.push(xwgtup_name(&ids));
         for id in ids {
             weight_slots.insert(id.clone(), run.weight_names.len() as u32);
             run.weight_names.push(id);
@@ -1261,12 +1298,14 @@ impl XmlScan {
     }
 }
 
-/// Read the preamble, the root tag and the header; return the line holding `<init` (from the tag on).
+/// Read the preamble, the root tag and the header; return the line holding `<init` (from the
+/// tag on) and the file line of the header's first line (`LheRunExtra.header` has one line per
+/// file line from there).
 fn read_header<R: BufRead>(
     lines: &mut LineReader<R>,
     run: &mut RunInfo,
     extra: &mut LheRunExtra,
-) -> Result<Vec<u8>> {
+) -> Result<(Vec<u8>, u64)> {
     let mut root = loop {
         let Some(line) = lines.next_line()? else {
             return Err(lines.truncated("expected the <LesHouchesEvents> tag"));
@@ -1299,6 +1338,7 @@ fn read_header<R: BufRead>(
 
     let mut scan = XmlScan::default();
     let mut first = (!after.trim_ascii().is_empty()).then_some(after);
+    let header_line = lines.line_number() + u64::from(first.is_none());
     loop {
         let owned;
         let line: &[u8] = match first.take() {
@@ -1342,7 +1382,7 @@ fn read_header<R: BufRead>(
                 push_lossy(&mut extra.header, prefix);
                 extra.header.push('\n');
             }
-            return Ok(line[k..].to_vec());
+            return Ok((line[k..].to_vec(), header_line));
         }
         if !scan.inside() {
             if let Some(message) = event_before_init(line.trim_ascii_start()) {
@@ -1362,12 +1402,14 @@ fn event_before_init(t: &[u8]) -> Option<String> {
 }
 
 /// Read the init block from its tag (`init_line`) to `</init>`; the closing line from its
-/// `</init>` tag on (empty when text came before the tag).
+/// `</init>` tag on (empty when text came before the tag). `trailer_lines` gets the file line
+/// of each `init_trailer` line.
 fn read_init<R: BufRead>(
     lines: &mut LineReader<R>,
     init_line: &[u8],
     run: &mut RunInfo,
     extra: &mut LheRunExtra,
+    trailer_lines: &mut Vec<u64>,
 ) -> Result<Vec<u8>> {
     let Some((attrs, end)) = tag_attributes(init_line, 4) else {
         return Err(lines.error("the <init> tag is not closed on its line"));
@@ -1438,6 +1480,7 @@ fn read_init<R: BufRead>(
                     let mut s = String::new();
                     push_lossy(&mut s, kept);
                     extra.init_trailer.push(s);
+                    trailer_lines.push(lines.line_number());
                 }
                 Ok(())
             }
@@ -1498,13 +1541,27 @@ fn parse_process_line(t: &[u8]) -> std::result::Result<Process, String> {
     Ok(p)
 }
 
-/// Weight groups and ids of every `<initrwgt>` block in `text`; ids already declared are skipped.
+/// The weight ids declared in `<initrwgt>` blocks so far, in order.
+#[derive(Default)]
+struct Declared {
+    ids: Vec<String>,
+    /// Per id: the `<initrwgt>` block (counted over the texts parsed) and the
+    /// offset in its text of the `<weight` tag that declared it.
+    at: HashMap<String, (usize, usize)>,
+    blocks: usize,
+}
+
+/// Weight groups and ids of every `<initrwgt>` block in `text`. An id that an earlier block
+/// declared is skipped: files repeat the header's block inside `<init>` (HepMC3's
+/// `LHEF_example.lhe`, pylhe's `testlhef3.lhe`). An id declared twice in one block is an
+/// error, (offset of its second `<weight` tag, of its first, the id): an event's `<wgt id>`
+/// could not say which of the two weights it gives.
 fn parse_initrwgt(
     text: &str,
     groups: &mut Vec<(String, Vec<String>)>,
     descriptions: &mut Vec<(String, String)>,
-    ids: &mut Vec<String>,
-) {
+    ids: &mut Declared,
+) -> std::result::Result<(), (usize, usize, String)> {
     let bytes = text.as_bytes();
     let mut from = 0;
     while let Some(start) = memmem::find(&bytes[from..], b"<initrwgt").map(|i| i + from) {
@@ -1514,6 +1571,8 @@ fn parse_initrwgt(
         if !is_tag(region, b"initrwgt") {
             continue;
         }
+        ids.blocks += 1;
+        let block = ids.blocks;
         let mut group: Option<usize> = None;
         let mut i = 0;
         while let Some(j) = memchr::memchr(b'<', &region[i..]) {
@@ -1543,19 +1602,24 @@ fn parse_initrwgt(
                 };
                 if let Some(id) = attribute(attrs, b"id") {
                     let id = unescape(id).into_owned();
-                    if !ids.contains(&id) {
-                        let g = match group {
-                            Some(g) => g,
-                            None => {
-                                groups.push((String::new(), Vec::new()));
-                                let g = groups.len() - 1;
-                                group = Some(g);
-                                g
-                            }
-                        };
-                        groups[g].1.push(id.clone());
-                        descriptions.push((id.clone(), description));
-                        ids.push(id);
+                    match ids.at.get(&id) {
+                        Some(&(b, first)) if b == block => return Err((start + i, first, id)),
+                        Some(_) => {}
+                        None => {
+                            ids.at.insert(id.clone(), (block, start + i));
+                            let g = match group {
+                                Some(g) => g,
+                                None => {
+                                    groups.push((String::new(), Vec::new()));
+                                    let g = groups.len() - 1;
+                                    group = Some(g);
+                                    g
+                                }
+                            };
+                            groups[g].1.push(id.clone());
+                            descriptions.push((id.clone(), description));
+                            ids.ids.push(id);
+                        }
                     }
                 }
             }
@@ -1563,6 +1627,34 @@ fn parse_initrwgt(
         }
     }
     groups.retain(|(_, ids)| !ids.is_empty());
+    Ok(())
+}
+
+/// The name XWGTUP gets, `RunInfo::weight_names[0]`: [`XWGTUP_NAME`] unless a declared id is
+/// that name, else the first of `XWGTUP`, `XWGTUP_2`, `XWGTUP_3`, .. that no id takes, also
+/// once blanks are `_` as HepMC3 output writes them (a HepMC file cannot have two weights of
+/// one name). From the declared ids alone, so every chunk, piece and joined input of a run
+/// agrees.
+fn xwgtup_name(ids: &[String]) -> String {
+    if !ids.iter().any(|id| id == XWGTUP_NAME) {
+        return XWGTUP_NAME.to_string();
+    }
+    let taken: std::collections::HashSet<String> = ids
+        .iter()
+        .map(|id| crate::io::hepmc3_weight_name(id))
+        .collect();
+    let mut k = 1usize;
+    loop {
+        let name = if k == 1 {
+            "XWGTUP".to_string()
+        } else {
+            format!("XWGTUP_{k}")
+        };
+        if !taken.contains(&name) {
+            return name;
+        }
+        k += 1;
+    }
 }
 
 /// `<generator name=.. version=..>description</generator>` tags starting a line of `text`.
@@ -2301,13 +2393,14 @@ mod tests {
         let text = "<initrwgt>\n<weightgroup name='scale' combine=\"envelope\">\n<weight id=\"1\" MUR=\"0.5\"> mur=0.5 </weight>\n\
 <weight id='2'>two\n lines</weight>\n</weightgroup>\n<weight id=\"x&amp;y\"/>\n</initrwgt>";
         let mut extra = LheRunExtra::default();
-        let mut ids = Vec::new();
+        let mut ids = Declared::default();
         let (mut groups, mut descriptions) = (Vec::new(), Vec::new());
-        parse_initrwgt(text, &mut groups, &mut descriptions, &mut ids);
-        parse_initrwgt(text, &mut groups, &mut descriptions, &mut ids); // repeated declarations are skipped
+        parse_initrwgt(text, &mut groups, &mut descriptions, &mut ids).unwrap();
+        // repeated declarations in another block are skipped
+        parse_initrwgt(text, &mut groups, &mut descriptions, &mut ids).unwrap();
         extra.weight_groups = groups;
         extra.weight_descriptions = descriptions;
-        assert_eq!(ids, vec!["1", "2", "x&y"]);
+        assert_eq!(ids.ids, vec!["1", "2", "x&y"]);
         assert_eq!(
             extra.weight_groups,
             vec![
