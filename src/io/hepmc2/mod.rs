@@ -38,9 +38,9 @@
 //!   within an event; an orphan particle must name its vertex as end vertex; an
 //!   outgoing particle may not end where it was produced (self-loop); an unknown
 //!   end vertex barcode is an error. Integers must be written as integers.
-//! - An unknown signal-vertex or beam barcode on the `E` line becomes `None`
-//!   (HepMC2 itself then has no signal vertex / beam); the reader counts them
-//!   ([`Reader::unresolved_references`]).
+//! - A signal-vertex or beam barcode on the `E` line that names nothing in its
+//!   event is an error at the `E` line (0 means none). HepMC2 itself would read
+//!   it as none: a reference the file cannot keep is refused, not dropped.
 //! - Several header/footer pairs in one stream (concatenated files), leading
 //!   blank lines, blank lines between lines, leading whitespace, tabs, repeated
 //!   spaces and CRLF are accepted; a stream starting directly with an `E` line

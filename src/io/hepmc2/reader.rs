@@ -48,7 +48,6 @@ pub struct Reader<R> {
     run: RunInfo,
     events_read: u64,
     scratch: Box<Scratch>,
-    unresolved: u64,
     /// Changes of the weight names by `N` lines (see [`Reader::names_generation`]).
     names_generation: u64,
     /// The weight names the event last read replaced (see [`Reader::names_change`]).
@@ -127,7 +126,6 @@ impl<R: BufRead> Reader<R> {
                 pending_ends: Vec::new(),
                 name_buf: Vec::new(),
             }),
-            unresolved: 0,
             names_generation: 0,
             names_change: None,
         }
@@ -227,12 +225,6 @@ impl<R: BufRead> Reader<R> {
     /// line and the cross section from the latest `C` line read so far.
     pub fn run_info(&self) -> &RunInfo {
         &self.run
-    }
-
-    /// How many signal-vertex and beam barcodes of `E` lines named nothing in
-    /// their event (they were read as `None`).
-    pub fn unresolved_references(&self) -> u64 {
-        self.unresolved
     }
 
     /// The number of the line last read.
@@ -679,18 +671,28 @@ impl<R: BufRead> Reader<R> {
                     .push(ParticleId(i as u32));
             }
         }
+        // The E line's references, now that the event's barcodes are known: one that names
+        // nothing is refused (0 is "none"), as the README promises for every reference.
+        let dangling = |what: &str, bc: i32| Error::Parse {
+            pos: Position {
+                source: self.lines.source().clone(),
+                line: counts.e_line,
+                event: self.events_read,
+            },
+            message: format!("the E line's {what} barcode {bc} is not in this event"),
+        };
         if counts.signal_bc != 0 {
-            event.signal_vertex = self
-                .scratch
-                .vertex_barcodes
-                .get(counts.signal_bc)
-                .map(VertexId);
-            self.unresolved += event.signal_vertex.is_none() as u64;
+            match self.scratch.vertex_barcodes.get(counts.signal_bc) {
+                Some(v) => event.signal_vertex = Some(VertexId(v)),
+                None => return Err(dangling("signal vertex", counts.signal_bc)),
+            }
         }
-        for (beam, &bc) in event.beams.iter_mut().zip(&counts.beam_bc) {
+        for (k, (beam, &bc)) in event.beams.iter_mut().zip(&counts.beam_bc).enumerate() {
             if bc != 0 {
-                *beam = self.scratch.particle_barcodes.get(bc).map(ParticleId);
-                self.unresolved += beam.is_none() as u64;
+                match self.scratch.particle_barcodes.get(bc) {
+                    Some(p) => *beam = Some(ParticleId(p)),
+                    None => return Err(dangling(["beam 1", "beam 2"][k], bc)),
+                }
             }
         }
         Ok(())
@@ -1512,15 +1514,31 @@ mod tests {
         ));
     }
 
+    /// An `E` line naming a signal vertex or beam the event does not have is refused at
+    /// that line (it was read as none and counted, silently: the README refuses every
+    /// reference to a missing object); 0 stays "none".
     #[test]
-    fn unknown_signal_vertex_is_none_and_counted() {
-        let text = format!("{HEAD}E 1 -1 -1 -1 -1 0 -5 1 3 0 0 0\nV -1 0 0 0 0 0 0 0 0\n");
-        let mut r = Reader::new(text.as_bytes(), "t").unwrap();
-        let mut e = Event::new();
-        assert!(r.read_event(&mut e).unwrap());
-        assert_eq!(e.signal_vertex, None);
-        assert_eq!(e.beams, [None, None]);
-        assert_eq!(r.unresolved_references(), 2);
+    fn dangling_e_line_references_are_refused() {
+        let body = "V -1 0 0 0 0 0 0 1 0\nP 10001 22 0 0 1 1 0 1 0 0 0 0\n";
+        let read = |refs: &str| {
+            let text = format!("{HEAD}E 1 -1 -1 -1 -1 0 {refs} 0 0\n{body}");
+            let mut r = Reader::new(text.as_bytes(), "t").unwrap();
+            let mut e = Event::new();
+            r.read_event(&mut e).map(|_| e).map_err(|e| e.to_string())
+        };
+        for (refs, want) in [
+            ("-7 1 0 0", "signal vertex barcode -7"),
+            ("-1 1 10005 0", "beam 1 barcode 10005"),
+            ("0 1 10001 10006", "beam 2 barcode 10006"),
+        ] {
+            let msg = read(refs).expect_err(refs);
+            assert!(msg.contains("t:3 (event 1)") && msg.contains(want), "{msg}");
+        }
+        let e = read("-1 1 10001 0").unwrap();
+        assert_eq!(e.signal_vertex, Some(VertexId(0)));
+        assert_eq!(e.beams, [Some(ParticleId(0)), None]);
+        let e = read("0 1 0 0").unwrap();
+        assert_eq!((e.signal_vertex, e.beams), (None, [None, None]));
     }
 
     /// The events of `r`, shown.
