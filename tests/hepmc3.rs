@@ -619,3 +619,50 @@ fn hepmc3_heavy_ion_gives_the_hepmc2_line() {
     let (_, events, _) = read_all(&event(v1), "v1.hepmc3");
     assert_eq!(events[0].attributes[0].value, v1);
 }
+
+/// An attribute given twice for one object counts with its last copy, the earlier one dropped,
+/// as HepMC3's reader keeps it (pyhepmc reads alphaQCD 0.2 and cross section 2.0 here, and flow1
+/// 502): for the event's understood and verbatim attributes as for a particle's. It took the
+/// event's first copy (HepMC2 said alphaQCD 0.1, xs 1.0), and HepMC3 output wrote both copies of
+/// a particle attribute, HepMC2 output two flows of index 1.
+#[test]
+fn a_repeated_attribute_takes_its_last_copy() {
+    let input = b"HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\nE 1 1 2\nU GEV MM\n\
+        A 0 alphaQCD 0.1\nA 0 alphaQCD 0.2\nA 0 GenCrossSection 1.0 0.1 -1 -1\n\
+        A 0 GenCrossSection 2.0 0.2 -1 -1\nA 0 note first\nA 0 note second\n\
+        A 2 foo one\nA 2 foo two\nA 2 flow1 501\nA 2 flow1 502\nA 2 theta 0.5\nA 2 theta oops\n\
+        P 1 0 2212 0 0 1 1 0 4\nV -1 0 [1]\nP 2 -1 22 0 0 1 1 0 1\n\
+        HepMC::Asciiv3-END_EVENT_LISTING\n";
+    let (run, events, err) = read_all(input, "in.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    let e = &events[0];
+    assert_eq!(e.alpha_qcd, Some(0.2));
+    assert_eq!(e.cross_section.as_ref().unwrap().value, [2.0]);
+    let p = &e.particles[1];
+    assert_eq!(p.flows.as_slice(), [(1, 502)]);
+    // the last theta does not parse: it is kept verbatim, the earlier one is gone
+    assert_eq!(p.theta, 0.0);
+    let verbatim: Vec<_> = e
+        .attributes
+        .iter()
+        .map(|a| (a.target, a.name.as_str(), a.value.as_str()))
+        .collect();
+    assert_eq!(
+        verbatim,
+        [
+            (AttributeTarget::Event, "note", "second"),
+            (AttributeTarget::Particle(ParticleId(1)), "foo", "two"),
+            (AttributeTarget::Particle(ParticleId(1)), "theta", "oops"),
+        ]
+    );
+    let v3 = write_all(&run, &events, WriteOptions::default());
+    assert_eq!(lines_starting(&v3, "A 2 foo"), ["A 2 foo two"]);
+    assert_eq!(lines_starting(&v3, "A 2 flow1"), ["A 2 flow1 502"]);
+    assert_eq!(lines_starting(&v3, "A 0 note"), ["A 0 note second"]);
+    let v2 = hepmc3_to_hepmc2(input);
+    let p_line = &lines_starting(&v2, "P 10002")[0];
+    assert!(p_line.ends_with(" 1 1 502"), "{p_line}");
+    let e_line = &lines_starting(&v2, "E ")[0];
+    assert_eq!(e_line.split(' ').nth(4), Some("0.2"), "{e_line}");
+    assert_eq!(lines_starting(&v2, "C "), ["C 2.0 0.2"]);
+}

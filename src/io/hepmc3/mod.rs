@@ -54,11 +54,11 @@
 //!   `signal_process_vertex` (or `signal_vertex_id`), `GenCrossSection`,
 //!   `GenPdfInfo`, `random_states`; particle `flowN`, `theta`, `phi`,
 //!   `lhe_spin`, `lhe_lifetime`; vertex `weights`. Every other attribute, and
-//!   an understood one whose value does not parse or that repeats, is kept
-//!   verbatim (unescaped) in [`crate::event::Event::attributes`]. Of a repeated
-//!   one, the first copy that parses is understood for the event, the last one
-//!   for particles and vertices (HepMC3 keeps the last value; `flowN` copies
-//!   are all kept as flows). `GenHeavyIon`
+//!   an understood one whose value does not parse, is kept verbatim
+//!   (unescaped) in [`crate::event::Event::attributes`]. An attribute given
+//!   several times for one object counts with its last copy, the earlier ones
+//!   are dropped: HepMC3's reader keeps one value per name and object, the
+//!   last read (for flows, one per index). `GenHeavyIon`
 //!   (`v0` or unversioned form) gives its HepMC2 fields to `heavy_ion`, for
 //!   HepMC2's `H` line; it is also kept verbatim unless it is exactly what the
 //!   writer makes of those fields (its HepMC3-only fields have no other home).

@@ -1229,14 +1229,13 @@ impl Links {
 
     /// Resolve the attributes: understood ones into the model, the rest verbatim.
     ///
-    /// A repeated event attribute is understood the first time it parses (the other copies
-    /// are kept verbatim); a repeated particle or vertex attribute the last time it parses,
-    /// and the copies before that one are dropped: HepMC3 keeps one value per name and
-    /// object, the last one read. (Kept verbatim they would come back as the understood
-    /// copy when the understood value is not written, e.g. theta 0, and every read and
-    /// write would lose one more copy: found by the hepmc3 fuzz target.) The writer puts the
-    /// verbatim attributes after the event's understood ones and before those of particles
-    /// and vertices, so either way the value understood reads back as the one understood.
+    /// An attribute given several times for one object (the event, a particle, a vertex)
+    /// counts once, with its last copy, understood when that copy parses and kept verbatim
+    /// otherwise; the copies before it are dropped: HepMC3's reader keeps one value per name
+    /// and object, the last one read (pyhepmc reads `alphaQCD 0.1` then `0.2` as 0.2). (Kept
+    /// verbatim, earlier copies would come back as the understood value when that value is
+    /// not written, e.g. theta 0, and every read and write would lose one more copy: found
+    /// by the hepmc3 fuzz target.)
     fn attributes(&mut self, event: &mut Event, at: &dyn Fn(u64, String) -> Error) -> Result<()> {
         if self.attrs.is_empty() {
             return Ok(());
@@ -1277,15 +1276,34 @@ impl Links {
             };
             self.targets.push((target, false));
         }
-        // Event attributes and flows (which may repeat: each is kept) in file order, then
-        // the other particle and vertex attributes backwards.
-        let n = self.attrs.len();
-        let forward =
-            |i: usize| self.targets[i].0 == AttributeTarget::Event || self.attrs[i].flow.is_some();
+        // HepMC3 keeps one value per name and object, the last one read (GenEvent::add_attribute
+        // replaces): the copies before the last of each (object, name) are dropped, whatever
+        // they hold. A flow is named by its index (`flow1` and `flow01` are one flow here).
         let mut order = std::mem::take(&mut self.order);
         order.clear();
-        order.extend((0..n).filter(|&i| forward(i)));
-        order.extend((0..n).rev().filter(|&i| !forward(i)));
+        order.extend(0..self.attrs.len());
+        {
+            let attrs = &self.attrs;
+            let text = &self.attr_text;
+            let key = |i: usize| {
+                let a = &attrs[i];
+                let name = if a.flow.is_some() {
+                    &[][..]
+                } else {
+                    &text[a.name.clone()]
+                };
+                (a.id, a.flow, name)
+            };
+            order.sort_unstable_by(|&i, &j| key(i).cmp(&key(j)).then(j.cmp(&i)));
+            for w in order.windows(2) {
+                if key(w[0]) == key(w[1]) {
+                    self.targets[w[1]].1 = true; // superseded: dropped, not kept verbatim
+                }
+            }
+        }
+        // The survivors in file order.
+        order.clear();
+        order.extend((0..self.attrs.len()).filter(|&i| !self.targets[i].1));
         let mut event_seen: u16 = 0;
         for &i in &order {
             let a = &self.attrs[i];
@@ -1331,7 +1349,8 @@ impl Links {
     }
 }
 
-/// Set an understood event attribute; false when it is not one (or does not parse, or repeats).
+/// Set an understood event attribute; false when it is not one (or does not parse, or is
+/// `signal_vertex_id` after `signal_process_vertex` or the other way round).
 fn event_attribute(event: &mut Event, seen_mask: &mut u16, name: &[u8], value: &[u8]) -> bool {
     let bit = match name {
         b"random_states" => seen::RANDOM,
@@ -1446,8 +1465,7 @@ fn particle_attribute(
         _ => return false,
     };
     if *seen_bits & bit != 0 {
-        // A later copy (read first: see `Links::attributes`) was understood: this one is
-        // superseded, as in HepMC3, and dropped rather than kept verbatim.
+        // (only one copy of a name reaches here: see `Links::attributes`)
         return true;
     }
     match single(value, parse_f64) {
@@ -1465,7 +1483,7 @@ fn vertex_attribute(v: &mut Vertex, seen_bits: &mut u8, name: &[u8], value: &[u8
         return false;
     }
     if *seen_bits & seen::WEIGHTS != 0 {
-        return true; // superseded by a later copy, as in particle_attribute
+        return true; // as in particle_attribute
     }
     match numbers(value, parse_f64) {
         Some(w) => {
