@@ -121,6 +121,12 @@ pub struct Vertex {
     pub barcode: i32,
 }
 
+/// HepMC3's unset vertex position: all four components zero (`FourVector::is_zero`, so -0
+/// too). See [`Event::vertex_position`].
+pub fn position_unset(p: &FourVector) -> bool {
+    p.px == 0.0 && p.py == 0.0 && p.pz == 0.0 && p.e == 0.0
+}
+
 /// Momentum unit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum MomentumUnit {
@@ -455,6 +461,50 @@ impl Event {
     /// Final-state particles (status 1).
     pub fn final_state(&self) -> impl Iterator<Item = &Particle> {
         self.particles.iter().filter(|p| p.status == 1)
+    }
+
+    /// Where vertex `v` is, as HepMC3 places it (`GenVertex::position()`): at its own
+    /// position when it has one, otherwise where the production vertex of its first incoming
+    /// particle that has one is (recursively), and at the top at the event's position (zero
+    /// when the event has none). An all-zero position is unset, as in HepMC3: its writer omits
+    /// it (`V -1 0 [1]`, implicit vertices) and its reader takes an explicit `@ 0 0 0 0` as
+    /// unset. When the event declares cycles (a nonzero `cycles` attribute), HepMC3 does not
+    /// look at the ancestors: the event's position. Numbers that must be a place (the merge's
+    /// production point, HepMC2's `V` line, which has no unset position) come from here.
+    pub fn vertex_position(&self, v: VertexId) -> FourVector {
+        let top = self.position.unwrap_or(FourVector::ZERO);
+        let cycles = self.attributes.iter().any(|a| {
+            a.target == AttributeTarget::Event
+                && a.name == "cycles"
+                && a.value
+                    .split_ascii_whitespace()
+                    .next()
+                    .and_then(|t| t.parse::<i64>().ok())
+                    .is_some_and(|c| c != 0)
+        });
+        let mut at = v;
+        // (bounded: a cycle of unset vertices ends at the event's position, never loops)
+        for _ in 0..=self.vertices.len() {
+            let Some(vertex) = self.vertices.get(at.index()) else {
+                break;
+            };
+            if !position_unset(&vertex.position) {
+                return vertex.position;
+            }
+            if cycles {
+                break;
+            }
+            let parent = vertex.incoming.iter().find_map(|p| {
+                self.particles
+                    .get(p.index())
+                    .and_then(|p| p.production_vertex)
+            });
+            match parent {
+                Some(w) => at = w,
+                None => break,
+            }
+        }
+        top
     }
 
     /// The nominal (first) weight, 1 when the event has none.

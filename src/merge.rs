@@ -895,12 +895,14 @@ impl Merger {
             .unwrap_or(0)
             .max(0);
 
-        // the annihilation vertex, at the point where the quirks were produced
+        // the annihilation vertex, at the point where the quirks were produced (where HepMC3
+        // places their production vertex: a HepMC3 vertex without a position of its own is at
+        // its ancestors', see Event::vertex_position)
         let position = prod
             .particle(pair.quirk)
             .production_vertex
-            .map(|v| prod.vertex(v).position)
-            .unwrap_or_default();
+            .map(|v| prod.vertex_position(v))
+            .unwrap_or(prod.position.unwrap_or_default());
         for q in [pair.quirk, pair.antiquirk] {
             let old = out.particles[q.index()].end_vertex;
             if let Some(v) = old {
@@ -986,8 +988,8 @@ impl Merger {
                 let reframe = Reframe::new(&sp.momentum, &rest);
                 let origin = sp
                     .production_vertex
-                    .map(|v| jev.vertex(v).position)
-                    .unwrap_or_default();
+                    .map(|v| jev.vertex_position(v))
+                    .unwrap_or(jev.position.unwrap_or_default());
                 let copied = self
                     .copy_tree(jev, s, out, &reframe, origin, position, max_tag)
                     .map_err(jets_err)?;
@@ -1158,7 +1160,8 @@ impl Merger {
             if !vertex_in_tree[vi] {
                 continue;
             }
-            let rel = sv.position - origin;
+            // (where HepMC3 places it: an unset position is its ancestors')
+            let rel = src.vertex_position(VertexId(vi as u32)) - origin;
             let nv = out.add_vertex(Vertex {
                 status: sv.status,
                 position: position + reframe.apply(&rel),

@@ -666,3 +666,40 @@ fn a_repeated_attribute_takes_its_last_copy() {
     assert_eq!(e_line.split(' ').nth(4), Some("0.2"), "{e_line}");
     assert_eq!(lines_starting(&v2, "C "), ["C 2.0 0.2"]);
 }
+
+/// HepMC2 has no unset vertex position: HepMC3 -> HepMC2 writes a vertex without one where
+/// HepMC3 places it (GenVertex::position(): the production vertex of its first incoming
+/// particle that has one, recursively, then the event's position; an explicit `@ 0 0 0 0` is
+/// unset too), as HepMC3's WriterAsciiHepMC2 and pyhepmc do for this input. They were written
+/// at 0 0 0 0. HepMC3 output keeps them unset (HepMC3 reads the same places back).
+#[test]
+fn hepmc2_output_places_unset_vertices_where_hepmc3_does() {
+    let input = b"HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\nE 1 5 8\nU GEV MM\n\
+        P 1 0 2212 0 0 6500 6500 0.938 4\nP 2 0 2212 0 0 -6500 6500 0.938 4\n\
+        V -1 0 [1] @ 1 2 30 40\nP 3 -1 21 0 0 1000 1000 0 21\n\
+        V -2 0 [2] @ 5 6 70 80\nP 4 -2 21 0 0 -1000 1000 0 21\n\
+        V -3 0 [4,3]\nP 5 -3 8 0 0 0 2000 1000 22\nP 6 -3 -8 0 0 0 0 0 1\n\
+        P 7 5 8 0 0 0 2000 1000 1\nV -5 0 [7] @ 0 0 0 0\nP 8 -5 21 0 0 0 0 0 1\n\
+        E 2 1 2 @ 7 8 9 10\nU GEV MM\nP 1 0 2212 0 0 1 1 0.938 4\nV -1 0 [1]\nP 2 -1 22 0 0 1 1 0 1\n\
+        HepMC::Asciiv3-END_EVENT_LISTING\n";
+    let v2 = hepmc3_to_hepmc2(input);
+    let places: Vec<String> = lines_starting(&v2, "V ")
+        .iter()
+        .map(|l| l.split(' ').skip(1).take(6).collect::<Vec<_>>().join(" "))
+        .collect();
+    assert_eq!(
+        places,
+        [
+            "-1 0 1.0 2.0 30.0 40.0",
+            "-2 0 5.0 6.0 70.0 80.0",
+            "-3 0 5.0 6.0 70.0 80.0",
+            "-4 0 5.0 6.0 70.0 80.0",
+            "-5 0 5.0 6.0 70.0 80.0",
+            "-1 0 7.0 8.0 9.0 10.0",
+        ]
+    );
+    let (run, events, err) = read_all(input, "in.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    let v3 = write_all(&run, &events, WriteOptions::default());
+    assert_eq!(lines_starting(&v3, "V -3 0 "), ["V -3 0 [4,3]"]);
+}

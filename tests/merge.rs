@@ -1018,3 +1018,57 @@ fn recycled_jets_in_mev_and_cm_are_converted_cached_or_read_again() {
         }
     }
 }
+
+/// A HepMC3 production event whose quirk comes out of a vertex without a position of its own
+/// (an implicit vertex, `P 7 5 ..`): HepMC3 places that vertex at its ancestors' point, (1, 2,
+/// 30, 40) mm, and the annihilation vertex and the pi0 decays go there, the quirks' production
+/// point (they were put at 0 0 0 0, as was the quirk's vertex in HepMC2 output). One thread and
+/// two.
+#[test]
+fn an_unset_hepmc3_production_vertex_is_at_its_ancestors_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let prod = dir.path().join("prod.hepmc3");
+    std::fs::write(
+        &prod,
+        "HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\nE 1 4 8\nU GEV MM\n\
+         P 1 0 2212 0.0 0.0 6500.0 6500.0 0.938 4\nP 2 0 2212 0.0 0.0 -6500.0 6500.0 0.938 4\n\
+         V -1 0 [1] @ 1.0 2.0 30.0 40.0\nP 3 -1 21 0.0 0.0 1392.4059173111788 1392.4059173111788 0.0 21\n\
+         V -2 0 [2] @ 1.0 2.0 30.0 40.0\nP 4 -2 21 0.0 0.0 -1042.4059173111786 1042.4059173111786 0.0 21\n\
+         V -3 0 [3,4] @ 1.0 2.0 30.0 40.0\n\
+         P 5 -3 8 300.0 75.0 400.0 1386.897238865623 1291.4561359849155 22\n\
+         P 6 -3 -8 -300.0 -75.0 -50.0 1047.9145957567344 1000.0 1\n\
+         P 7 5 8 300.0 -75.0 100.0 1051.4870422406546 1000.0 1\n\
+         P 8 5 21 0.0 150.0 300.0 335.4101966249685 0.0 1\n\
+         HepMC::Asciiv3-END_EVENT_LISTING\n",
+    )
+    .unwrap();
+    let at = FourVector::new(1.0, 2.0, 30.0, 40.0);
+    for threads in [1, 2] {
+        let out = dir.path().join(format!("out{threads}.hepmc2"));
+        let job = merge_job(prod.to_str().unwrap(), None, out.to_str().unwrap(), threads);
+        run_merge(&job).unwrap();
+        let events = read_events(&out);
+        let ev = &events[0];
+        let ann = ev
+            .vertices
+            .iter()
+            .find(|v| {
+                let mut ids: Vec<i32> = v.incoming.iter().map(|p| ev.particle(*p).pdg_id).collect();
+                ids.sort();
+                ids == [-8, 8]
+            })
+            .expect("the annihilation vertex");
+        assert_eq!(ann.position, at, "{threads} threads");
+        let n_pi0_vertices = ev
+            .vertices
+            .iter()
+            .filter(|v| v.incoming.len() == 1 && ev.particle(v.incoming[0]).pdg_id == pdg::PI0)
+            .inspect(|v| assert_eq!(v.position, at, "{threads} threads"))
+            .count();
+        assert!(n_pi0_vertices > 0);
+        // every vertex, the quirk's implicit one too, is at the production point
+        for v in &ev.vertices {
+            assert_eq!(v.position, at, "{threads} threads");
+        }
+    }
+}
