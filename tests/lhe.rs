@@ -990,6 +990,32 @@ fn inconsistent_mother_ranges_are_kept_raw() {
     assert_same_event(&e[0], &back[0], "inconsistent");
 }
 
+/// An `<initrwgt>` inside an XML comment (a declaration disabled) declares no weights, as for
+/// pylhe's XML parser; nor does a `<weight>` commented out in a real one. A `<!--` inside CDATA
+/// opens no comment.
+#[test]
+fn initrwgt_in_a_comment_declares_nothing() {
+    let text = "<LesHouchesEvents version=\"3.0\">\n<header>\n<MGRunCard><![CDATA[ x <!-- y ]]></MGRunCard>\n\
+<!-- old declaration, disabled:\n<initrwgt>\n<weightgroup name=\"old\">\n<weight id=\"old1\"> x </weight>\n\
+<weight id=\"old2\"> y </weight>\n</weightgroup>\n</initrwgt>\n-->\n\
+<initrwgt>\n<weightgroup name=\"scale\">\n<weight id=\"1001\"> muR=1 </weight>\n\
+<!-- <weight id=\"1002\"> muR=2 </weight> -->\n</weightgroup>\n</initrwgt>\n</header>\n\
+<init>\n 2212 2212 6500 6500 0 0 247000 247000 3 1\n 1.0 0.01 1.0 1\n</init>\n\
+<event>\n 2 1 1.0 91.0 0.0075 0.118\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n\
+<rwgt>\n<wgt id=\"1001\">0.5</wgt>\n</rwgt>\n</event>\n</LesHouchesEvents>\n";
+    let (run, e) = read_bytes(text.as_bytes(), "commented.lhe").unwrap();
+    assert_eq!(run.weight_names, vec!["Weight", "1001"]);
+    assert_eq!(e[0].weights, vec![1.0, 0.5]);
+    let lhe = run.lhe.as_deref().unwrap();
+    assert_eq!(
+        lhe.weight_groups,
+        vec![("scale".to_string(), vec!["1001".to_string()])]
+    );
+    // the header, comments included, is written back verbatim
+    let out = String::from_utf8(write_lhe(&run, &e)).unwrap();
+    assert!(out.contains("<weight id=\"old2\"> y </weight>\n"), "{out}");
+}
+
 #[test]
 fn malformed_numbers_name_file_line_and_field() {
     let text = tiny("<event>\n 2 1 1 91 -1 -1\n 21 -1 0 0 501 502 0 0 1x0 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n</event>\n");

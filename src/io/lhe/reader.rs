@@ -22,7 +22,8 @@
 //!   entries of `<slha>`/`<MGParamCard>` as ("param_card", "NAME i [j..]", value) with the block
 //!   name in upper case (e.g. "MASS 6") and `DECAY` lines as ("param_card", "DECAY id", width);
 //!   decay-table branching ratios are not listed. Values are kept as written (text).
-//!   Attribute values have the five predefined XML entities decoded.
+//!   Attribute values have the five predefined XML entities decoded. Tags inside comments
+//!   (`<!-- <initrwgt>.. -->`, a declaration disabled) declare nothing.
 //! - Text after `</LesHouchesEvents>` is kept in `epilogue` (a second `<LesHouchesEvents>` there
 //!   is an error: concatenated documents are not read).
 //!
@@ -1505,6 +1506,7 @@ fn parse_initrwgt(
     descriptions: &mut Vec<(String, String)>,
     ids: &mut Vec<String>,
 ) {
+    let text = blank_comments(text);
     let bytes = text.as_bytes();
     let mut from = 0;
     while let Some(start) = memmem::find(&bytes[from..], b"<initrwgt").map(|i| i + from) {
@@ -1563,6 +1565,34 @@ fn parse_initrwgt(
         }
     }
     groups.retain(|(_, ids)| !ids.is_empty());
+}
+
+/// `text` with its XML comments `<!-- .. -->` blanked out (every byte a space, so offsets stay):
+/// an `<initrwgt>` or `<weight>` tag in a comment (a declaration disabled) declares nothing, as
+/// for an XML parser such as pylhe's. CDATA sections are passed over (a `<!--` in one opens
+/// no comment) and kept.
+fn blank_comments(text: &str) -> std::borrow::Cow<'_, str> {
+    let bytes = text.as_bytes();
+    let mut blanked: Option<Vec<u8>> = None;
+    let mut i = 0;
+    while let Some(j) = memchr::memchr(b'<', &bytes[i..]) {
+        i += j;
+        let r = &bytes[i..];
+        if r.starts_with(b"<![CDATA[") {
+            i = memmem::find(r, b"]]>").map_or(bytes.len(), |k| i + k + 3);
+        } else if r.starts_with(b"<!--") {
+            let end = memmem::find(&r[4..], b"-->").map_or(bytes.len(), |k| i + 4 + k + 3);
+            blanked.get_or_insert_with(|| bytes.to_vec())[i..end].fill(b' ');
+            i = end;
+        } else {
+            i += 1;
+        }
+    }
+    match blanked {
+        // (whole characters were replaced, from a `<` to a `>` or the end: still UTF-8)
+        Some(b) => std::borrow::Cow::Owned(String::from_utf8_lossy(&b).into_owned()),
+        None => std::borrow::Cow::Borrowed(text),
+    }
 }
 
 /// `<generator name=.. version=..>description</generator>` tags starting a line of `text`.
