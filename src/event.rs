@@ -227,9 +227,9 @@ pub struct LheEventExtra {
     pub scales: Vec<(String, f64)>,
     /// How the weights were written: number taken from `<rwgt>` ... see the LHE reader.
     pub weight_layout: LheWeightLayout,
-    /// True when the reader synthesised the two beam particles (arena ids 0 and 1) and their
-    /// vertices from the init block; the LHE writer then leaves them out.
-    pub synthesized_beams: bool,
+    /// How many beam particles the reader synthesised from the init block (0, 1 or 2: those
+    /// that begin a vertex), the first in the arena; the LHE writer leaves them out.
+    pub synthesized_beams: usize,
     /// The raw (MOTHUP1, MOTHUP2) pairs of the event's particles, in file order, kept only when
     /// the mother ranges could not all be represented by vertices (a mother in two different
     /// ranges, a particle its own mother, a reversed range); empty otherwise. The LHE writer

@@ -722,9 +722,12 @@ fn particle_label(ev: &Event, p: ParticleId) -> String {
         return q.barcode.to_string();
     }
     match &ev.lhe {
-        Some(lhe) if lhe.synthesized_beams => match i.checked_sub(2) {
+        Some(lhe) => match i.checked_sub(lhe.synthesized_beams) {
             Some(k) => (k + 1).to_string(),
-            None => format!("(beam {}, from the init block)", i + 1),
+            None => {
+                let side = ev.beams.iter().position(|&b| b == Some(p)).unwrap_or(i);
+                format!("(beam {}, from the init block)", side + 1)
+            }
         },
         _ => (i + 1).to_string(),
     }

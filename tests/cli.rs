@@ -676,6 +676,52 @@ fn an_event_that_cannot_be_processed_exits_3() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// LHE events where a beam would get no parton (NUP = 0, a decay with one incoming top and
+/// IDBMUP `6 0`) or that carry their own beams (ISTUP -9) convert to HepMC2 (they were refused,
+/// exit 3: a synthesised beam attached to no vertex) and to HepMC3 alike: no pdg-0 beam, no
+/// beam besides the file's own, the same particles in both.
+#[test]
+fn lhe_beams_without_partons_convert_to_both_hepmc_formats() {
+    let dir = tempdir();
+    let pp = "<LesHouchesEvents version=\"3.0\">\n<init>\n 2212 2212 6500 6500 0 0 247000 247000 3 1\n 1.0 0.01 1.0 1\n</init>\n";
+    let inputs = [
+        (
+            "nup0.lhe",
+            format!("{pp}<event>\n 0 1 1.0 91.0 0.0075 0.118\n</event>\n<event>\n 2 1 1.0 91.0 0.0075 0.118\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n</event>\n</LesHouchesEvents>\n"),
+            [0, 4],
+        ),
+        (
+            "decay.lhe",
+            "<LesHouchesEvents version=\"3.0\">\n<init>\n 6 0 173.0 0.0 0 0 0 0 3 1\n 1.4 0.0 1.0 1\n</init>\n<event>\n 3 1 1.0 173.0 0.0075 0.118\n 6 -1 0 0 501 0 0 0 0 173 173 0 9\n 5 1 1 1 501 0 0 0 67.8 68.0 4.7 0 9\n 24 1 1 1 0 0 0 0 -67.8 105.0 80.4 0 9\n</event>\n</LesHouchesEvents>\n".to_string(),
+            [3, 3],
+        ),
+        (
+            "own_beams.lhe",
+            format!("{pp}<event>\n 5 1 1.0 91.0 0.0075 0.118\n 2212 -9 0 0 0 0 0 0 6500 6500 0.938 0 9\n 2212 -9 0 0 0 0 0 0 -6500 6500 0.938 0 9\n 21 -1 1 0 501 502 0 0 100 100 0 0 9\n 21 -1 2 0 502 503 0 0 -100 100 0 0 9\n 25 1 3 4 0 0 0 0 0 200 200 0 9\n</event>\n</LesHouchesEvents>\n"),
+            [5, 5],
+        ),
+    ];
+    for (name, text, counts) in inputs {
+        let input = file(dir.path(), name, text);
+        let mut per_format = Vec::new();
+        for ext in ["hepmc2", "hepmc3"] {
+            let out = dir.path().join(format!("{name}.{ext}"));
+            let r = run(CONVERT, &["-q", path_str(&input), path_str(&out)]);
+            assert_eq!(r.code, Some(0), "{name} to {ext}: {}", r.stderr);
+            let events = read_events(&out);
+            let n: Vec<usize> = events.iter().map(|e| e.particles.len()).collect();
+            assert_eq!(n, counts[..events.len()], "{name} to {ext}");
+            for e in &events {
+                assert!(e.particles.iter().all(|p| p.pdg_id != 0), "{name} to {ext}");
+                let beams = e.particles.iter().filter(|p| p.status == 4).count();
+                assert!(beams <= 2, "{name} to {ext}: {beams} beams");
+            }
+            per_format.push(n);
+        }
+        assert_eq!(per_format[0], per_format[1], "{name}");
+    }
+}
+
 /// `production_lhe(6)` whose events carry one `<rwgt>` weight of this id.
 fn lhe_with_weight_id(id: &str) -> String {
     production_lhe(6, &[]).replace(

@@ -990,6 +990,84 @@ fn inconsistent_mother_ranges_are_kept_raw() {
     assert_same_event(&e[0], &back[0], "inconsistent");
 }
 
+/// A beam is synthesised only where an incoming parton attaches to it: an event with NUP = 0
+/// has no particles, an event with its own beams (ISTUP -9, named by its partons' MOTHUP)
+/// gets no more, a decay (IDBMUP `6 0`, one incoming top) begins with the top, and IDBMUP 0
+/// gives no beam of pdg 0. (Unattached beams were written detached by HepMC3 and refused by
+/// HepMC2.) LHE output gives every event back.
+#[test]
+fn beams_are_synthesised_only_where_partons_attach() {
+    let pp = "<LesHouchesEvents version=\"3.0\">\n<init>\n 2212 2212 6500 6500 0 0 247000 247000 3 1\n 1.0 0.01 1.0 1\n</init>\n";
+    let gg = " 21 -1 0 0 501 502 0 0 100 100 0 0 9\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n";
+    let text = format!(
+        "{pp}<event>\n 0 1 1.0 91.0 0.0075 0.118\n</event>\n<event>\n 2 1 1.0 91.0 0.0075 0.118\n{gg}</event>\n\
+<event>\n 5 1 1.0 91.0 0.0075 0.118\n 2212 -9 0 0 0 0 0 0 -6500 6500 0.938 0 9\n 2212 -9 0 0 0 0 0 0 6500 6500 0.938 0 9\n\
+ 21 -1 2 0 501 502 0 0 100 100 0 0 9\n 21 -1 1 0 502 503 0 0 -100 100 0 0 9\n 25 1 3 4 0 0 0 0 0 200 200 0 9\n</event>\n\
+</LesHouchesEvents>\n"
+    );
+    let decay = format!(
+        "<LesHouchesEvents version=\"3.0\">\n<init>\n 6 0 173.0 0.0 0 0 0 0 3 1\n 1.4 0.0 1.0 1\n</init>\n\
+<event>\n 3 1 1.0 173.0 0.0075 0.118\n 6 -1 0 0 501 0 0 0 0 173 173 0 9\n 5 1 1 1 501 0 0 0 67.8 68.0 4.7 0 9\n\
+ 24 1 1 1 0 0 0 0 -67.8 105.0 80.4 0 9\n</event>\n<event>\n 2 1 1.0 91.0 0.0075 0.118\n{gg}</event>\n</LesHouchesEvents>\n"
+    );
+    let p = quirk_merge::event::ParticleId;
+    let synthesised = |e: &Event| e.lhe.as_deref().unwrap().synthesized_beams;
+    let attached = |e: &Event| {
+        e.particles
+            .iter()
+            .all(|q| q.production_vertex.is_some() || q.end_vertex.is_some())
+    };
+    let (run, e) = read_bytes(text.as_bytes(), "beams.lhe").unwrap();
+    assert!(e[0].particles.is_empty() && e[0].vertices.is_empty());
+    assert_eq!((e[0].beams, synthesised(&e[0])), ([None, None], 0));
+    assert_eq!(
+        (e[1].beams, synthesised(&e[1])),
+        ([Some(p(0)), Some(p(1))], 2)
+    );
+    assert_eq!(e[1].particles.len(), 4);
+    // the file's beams, +z first
+    assert_eq!(e[2].particles.len(), 5);
+    assert_eq!(
+        (e[2].beams, synthesised(&e[2])),
+        ([Some(p(1)), Some(p(0))], 0)
+    );
+    assert_eq!(e[2].particles.iter().filter(|q| q.status == 4).count(), 2);
+    let v = e[2].particles[2].production_vertex.unwrap();
+    assert_eq!(e[2].vertices[v.index()].incoming.as_slice(), &[p(1)]);
+    let (run_d, d) = read_bytes(decay.as_bytes(), "decay.lhe").unwrap();
+    assert_eq!(d[0].particles.len(), 3);
+    assert_eq!((d[0].beams, synthesised(&d[0])), ([None, None], 0));
+    let top = &d[0].particles[0];
+    assert_eq!((top.pdg_id, top.production_vertex), (6, None));
+    assert_eq!(d[0].signal_vertex, top.end_vertex);
+    // IDBMUP2 = 0: no second beam; the parton that would go with it has no production vertex
+    assert_eq!((d[1].beams, synthesised(&d[1])), ([Some(p(0)), None], 1));
+    assert_eq!(d[1].particles.len(), 3);
+    assert_eq!(d[1].particles[0].pdg_id, 6);
+    assert_eq!(d[1].particles[2].production_vertex, None);
+    for (run, events, name) in [(&run, &e, "beams"), (&run_d, &d, "decay")] {
+        for ev in events.iter() {
+            assert!(ev.check_links().is_ok(), "{name}");
+            assert!(ev.particles.iter().all(|q| q.pdg_id != 0), "{name}");
+            assert!(name == "decay" || attached(ev), "{name}");
+        }
+        let out = write_lhe(run, events);
+        let (_, back) = read_bytes(&out, name).unwrap();
+        for (a, b) in events.iter().zip(&back) {
+            assert_same_event(a, b, name);
+        }
+        let out = String::from_utf8(out).unwrap();
+        let source = if name == "beams" { &text } else { &decay };
+        let particle_lines = |t: &str| {
+            t.lines()
+                .filter(|l| l.split_whitespace().count() == 13)
+                .map(|l| l.split_whitespace().take(6).collect::<Vec<_>>().join(" "))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(particle_lines(&out), particle_lines(source), "{out}");
+    }
+}
+
 /// An `<initrwgt>` inside an XML comment (a declaration disabled) declares no weights, as for
 /// pylhe's XML parser; nor does a `<weight>` commented out in a real one. A `<!--` inside CDATA
 /// opens no comment.

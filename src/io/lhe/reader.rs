@@ -39,19 +39,25 @@
 //! before a name was appended are shorter: treat missing trailing weights as NaN).
 //! `LheEventExtra.weight_layout` records which weights were in `<rwgt>` and `<weights>`, and where.
 //!
-//! **Event.** Two beam particles are synthesised first (arena ids 0 and 1,
-//! `event.beams = [Some(0), Some(1)]`, `LheEventExtra.synthesized_beams = true`): pdg IDBMUP,
-//! status 4, momentum (0, 0, ±sqrt(E² - m²), E) with m from [`crate::pdg::mass`] (0 if unknown) as
-//! generated mass. The NUP particles follow in file order (arena ids 2..):
+//! **Event.** The beam particles synthesised from the init block come first in the arena
+//! (`LheEventExtra.synthesized_beams` of them, named by `event.beams`): pdg IDBMUP, status 4,
+//! momentum (0, 0, ±sqrt(E² - m²), E) with m from [`crate::pdg::mass`] (0 if unknown) as generated
+//! mass. A beam is synthesised only when an incoming parton goes its way (below): so never for
+//! IDBMUP 0 (no beam), nor for an event without incoming partons (NUP = 0 gives an event without
+//! particles), nor for a decay (exactly one incoming particle: the decaying one, as in MadGraph's
+//! decay files with IDBMUP `6 0`, is not a parton of a beam and begins the event), nor for an
+//! event with beams of its own (ISTUP -9, to which its partons' MOTHUP point): those (the first
+//! two) are then `event.beams`. The NUP particles follow in file order:
 //! - status: ISTUP 1 → 1, -1 → 21, 2 → 22, -9 → 4, anything else kept as is;
 //! - PUP(5) → `mass` (never recomputed), ICOLUP → flows (1, c1) and (2, c2) when nonzero,
 //!   VTIMUP → `lifetime`, SPINUP → `spin` (NaN when a line omits these two trailing fields).
 //!
-//! Vertices: each beam ends in its own vertex whose outgoing particles are the incoming partons
-//! (ISTUP -1, MOTHUP 0 0) travelling in its direction. With two such partons of opposite pz signs
-//! the one with pz > 0 goes with beam 1 (+z); otherwise the first goes with beam 1, the second
-//! with beam 2; with any other number, pz < 0 goes with beam 2 and the rest with beam 1 (a beam
-//! without a parton gets no vertex). Then one vertex per distinct mother range MOTHUP1..MOTHUP2
+//! Vertices: each synthesised beam ends in its own vertex whose outgoing particles are the
+//! incoming partons (ISTUP -1, MOTHUP 0 0) travelling in its direction. With two such partons of
+//! opposite pz signs the one with pz > 0 goes with beam 1 (+z); otherwise the first goes with beam
+//! 1, the second with beam 2; with any other number, pz < 0 goes with beam 2 and the rest with
+//! beam 1 (a parton whose beam is not synthesised gets no production vertex; the event's own
+//! beams are sided the same way). Then one vertex per distinct mother range MOTHUP1..MOTHUP2
 //! (MOTHUP2 = 0 means MOTHUP1 alone), in order of first appearance: its incoming particles are the
 //! mothers, its outgoing the particles with that range. `event.signal_vertex` is the end vertex of the first incoming parton. When a range cannot
 //! be represented (a mother already ends in a vertex of another range, a particle inside its own
@@ -536,12 +542,11 @@ impl<R: BufRead> Reader<R> {
             }
         };
 
-        // Particles: two synthesised beams, then NUP lines.
+        // Particles: two synthesised beams (those nothing attaches to are
+        // removed once the graph is built), then NUP lines.
         let nup = head.nup;
         event.particles.reserve(nup.min(1 << 10) + 2);
         event.particles.extend(state.beams.iter().cloned());
-        event.beams = [Some(ParticleId(0)), Some(ParticleId(1))];
-        extra.synthesized_beams = true;
         state.mothup.clear();
         while state.mothup.len() < nup {
             let Some(line) = lines.next_line()? else {
@@ -1049,21 +1054,36 @@ impl State {
 
         // Incoming partons (ISTUP -1, no mothers) to the beams.
         let mut incoming: SmallVec<[usize; 4]> = SmallVec::new();
+        // The event's own beams (ISTUP -9, status 4), the first two.
+        let mut own: SmallVec<[usize; 2]> = SmallVec::new();
         for (k, m) in mothup.iter().enumerate() {
-            if *m == [0, 0] && event.particles[k + 2].status == 21 {
+            let status = event.particles[k + 2].status;
+            if *m == [0, 0] && status == 21 {
                 incoming.push(k);
+            } else if status == 4 && own.len() < 2 {
+                own.push(k);
             }
         }
         let pz = |k: usize| event.particles[k + 2].momentum.pz;
-        let mut sides: SmallVec<[usize; 4]> = SmallVec::new();
-        if let [a, b] = incoming[..] {
-            let first = if pz(a) < 0.0 && pz(b) > 0.0 { 1 } else { 0 };
-            sides.extend([first, 1 - first]);
-        } else {
-            sides.extend(incoming.iter().map(|&k| usize::from(pz(k) < 0.0)));
-        }
+        // The beam side (0: +z, 1: -z) of each of `ks`.
+        let sides = |ks: &[usize]| -> SmallVec<[usize; 4]> {
+            if let [a, b] = ks[..] {
+                let first = if pz(a) < 0.0 && pz(b) > 0.0 { 1 } else { 0 };
+                [first, 1 - first].into_iter().collect()
+            } else {
+                ks.iter().map(|&k| usize::from(pz(k) < 0.0)).collect()
+            }
+        };
+        // The synthesised beams partons go to: none when the event has its own (their
+        // partons' MOTHUP name them), none for a decay (one incoming particle, the
+        // decaying one, not a parton of a beam), none for IDBMUP 0 (no beam).
+        let synthesised = own.is_empty() && incoming.len() != 1;
+        let (incoming_sides, own_sides) = (sides(&incoming), sides(&own));
         let mut beam_vertex: [Option<VertexId>; 2] = [None, None];
-        for (&k, &beam) in incoming.iter().zip(&sides) {
+        for (&k, &beam) in incoming.iter().zip(&incoming_sides) {
+            if !synthesised || event.particles[beam].pdg_id == 0 {
+                continue;
+            }
             let v = match beam_vertex[beam] {
                 Some(v) => v,
                 None => {
@@ -1142,8 +1162,54 @@ impl State {
         }
         extra.single_mother_zero = single_zero;
         event.signal_vertex = first_incoming.and_then(|k| event.particles[k + 2].end_vertex);
+
+        // The beams: the synthesised ones that begin a vertex (the others are removed),
+        // else the event's own.
+        let used = beam_vertex.map(|v| v.is_some());
+        let removed = drop_unused_beams(event, used);
+        extra.synthesized_beams = 2 - removed;
+        let mut next = 0;
+        for (side, &u) in used.iter().enumerate() {
+            if u {
+                event.beams[side] = Some(ParticleId(next));
+                next += 1;
+            }
+        }
+        for (&k, &side) in own.iter().zip(&own_sides) {
+            event.beams[side] = Some(ParticleId((k + 2 - removed) as u32));
+        }
         Ok(())
     }
+}
+
+/// Remove the synthesised beams (arena ids 0 and 1) that are not `used` (that
+/// begin no vertex, so appear in none), renumbering the particles after them;
+/// returns how many were removed.
+fn drop_unused_beams(event: &mut Event, used: [bool; 2]) -> usize {
+    let removed = match used {
+        [true, true] => return 0,
+        [true, false] => {
+            event.particles.remove(1);
+            1
+        }
+        [false, true] => {
+            event.particles.remove(0);
+            1
+        }
+        [false, false] => {
+            event.particles.drain(..2);
+            2
+        }
+    };
+    let shift = |p: &mut ParticleId| {
+        let before = u32::from(p.0 > 0 && !used[0]) + u32::from(p.0 > 1 && !used[1]);
+        p.0 -= before;
+    };
+    for v in &mut event.vertices {
+        v.incoming.iter_mut().for_each(shift);
+        v.outgoing.iter_mut().for_each(shift);
+    }
+    removed
 }
 
 /// The synthesised beam particle `i` (0: +z, 1: -z) of an init beam.
@@ -1172,7 +1238,7 @@ fn recycle(extra: &mut LheEventExtra, pool: &mut Vec<String>) {
     layout.rwgt_at = 0;
     layout.weights_at = 0;
     layout.weights_before_rwgt = false;
-    extra.synthesized_beams = false;
+    extra.synthesized_beams = 0;
     extra.mothers.clear();
     extra.single_mother_zero = false;
 }

@@ -349,11 +349,7 @@ impl<W: Write> Writer<W> {
             self.buf.extend_from_slice(line.as_bytes());
             self.buf.push(b'\n');
         }
-        let skip = if extra.synthesized_beams {
-            event.particles.len().min(2)
-        } else {
-            0
-        };
+        let skip = event.particles.len().min(extra.synthesized_beams);
         let written = &event.particles[skip..];
         self.event_line(event, run, written.len());
         let unit = unit_factor(event);
