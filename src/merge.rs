@@ -104,6 +104,13 @@ impl MergeConfig {
             if q == 0 {
                 return Err(Error::Usage("--quirk-pid must be a nonzero PDG id".into()));
             }
+            // the quirk is +|id| and the antiquirk -|id|: i32::MIN has no positive
+            // counterpart (its absolute value wraps to itself)
+            if q == i32::MIN {
+                return Err(Error::Usage(format!(
+                    "--quirk-pid {q} has no antiparticle id (+2147483648 is beyond the 32-bit PDG ids); give the quirk's id"
+                )));
+            }
         }
         if let Some(s) = self.scalar_pid {
             if s == 0 {
@@ -633,7 +640,10 @@ pub fn find_quirk_pair(ev: &Event, pid: Option<i32>) -> std::result::Result<Quir
         }
     };
     if let Some(id) = pid {
-        return pick(id.abs());
+        let Some(id) = id.checked_abs() else {
+            return Err(format!("quirk id {id} has no antiparticle id"));
+        };
+        return pick(id);
     }
     let mut best: Option<(f64, i32)> = None;
     for &i in &lasts {

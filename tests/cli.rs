@@ -323,6 +323,20 @@ fn usage_errors_exit_1_and_write_nothing() {
             ],
             "--skip-bad",
         ),
+        // i32::MIN has no antiparticle id: a usage error, not an error for every event
+        (
+            MERGE,
+            vec![
+                prod,
+                "--efrac",
+                "0.5",
+                "--quirk-pid",
+                "-2147483648",
+                "-o",
+                out_s,
+            ],
+            "--quirk-pid -2147483648 has no antiparticle id",
+        ),
         (CONVERT, vec![prod, out_s, "--bogus"], "--bogus"),
         (CONVERT, vec![prod], "give an input and an output file"),
         (
