@@ -5,7 +5,9 @@
 //! 1. the quirk pair is found (`quirk_pid`, or detected: the heavy
 //!    non-Standard-Model `+id/-id` pair; the last copy of each when a shower
 //!    made several); P = p(q') + p(q'bar), M = sqrt(P^2), m = the mean of the two
-//!    quirks' invariant masses, E_kin = M - 2m;
+//!    quirks' invariant masses, E_kin = M - 2m; a quirk that decays (ends in
+//!    a vertex with outgoing particles) is an error for the event: quirks are
+//!    stable, and its daughters would carry its energy a second time;
 //! 2. pions for E_pi = efrac * E_kin are radiated in the diquirk rest frame
 //!    ([`crate::radiation`]) and boosted with beta = P/P_E;
 //! 3. the annihilation: the next event of the jets sample supplies a heavy
@@ -816,6 +818,31 @@ impl Merger {
             None => err(message),
         };
         let pair = find_quirk_pair(prod, self.config.quirk_pid).map_err(err)?;
+        // A quirk is stable: it annihilates only after the pair has de-excited.
+        // One that decays (an LHE decay chain, a HepMC last copy ending in a
+        // vertex with outgoing particles) is not a quirk this model can merge:
+        // its daughters already carry its energy, and the annihilation would
+        // put it in the final state a second time.
+        for q in [pair.quirk, pair.antiquirk] {
+            let p = prod.particle(q);
+            let daughters = p
+                .end_vertex
+                .and_then(|v| prod.vertices.get(v.index()))
+                .map_or(0, |v| v.outgoing.len());
+            if daughters > 0 {
+                let hint = match self.config.quirk_pid {
+                    Some(id) => format!("is --quirk-pid {id} the quirk's id?"),
+                    None => "is it a quirk? give --quirk-pid".to_string(),
+                };
+                return Err(err(format!(
+                    "particle {} (id {}), taken for the {}, decays into {daughters} particle{}: a quirk is stable and annihilates only after the pair de-excites, so the event cannot be merged ({hint})",
+                    particle_label(prod, q),
+                    p.pdg_id,
+                    if q == pair.quirk { "quirk" } else { "antiquirk" },
+                    if daughters == 1 { "" } else { "s" },
+                )));
+            }
+        }
         let pq = prod.particle(pair.quirk).momentum;
         let pqb = prod.particle(pair.antiquirk).momentum;
         if !(pq.is_finite() && pqb.is_finite()) {
@@ -914,7 +941,8 @@ impl Merger {
         for q in [pair.quirk, pair.antiquirk] {
             let old = out.particles[q.index()].end_vertex;
             if let Some(v) = old {
-                // a quirk that already ended somewhere (it should not): detach it
+                // a quirk ending in a vertex with no outgoing particle (one that
+                // decays was refused above): detach it
                 out.vertices[v.index()].incoming.retain(|x| *x != q);
             }
             out.particles[q.index()].status = 2;

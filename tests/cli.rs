@@ -690,6 +690,86 @@ fn an_event_that_cannot_be_processed_exits_3() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// A production event whose quirk decays (an LHE decay chain `8 ISTUP 2 -> 6 21`)
+/// cannot be merged: exit 3 naming the event and the particle (the old daughters
+/// stayed status 1 beside the annihilation and the final state carried the
+/// quirk's energy twice); `--skip-bad` skips it, with any thread count.
+#[test]
+fn a_quirk_that_decays_is_an_event_error() {
+    let dir = tempdir();
+    let good = production_lhe(3, &[]);
+    // event 2: the quirk is a resonance decaying to a top and a gluon
+    let events: Vec<&str> = good.split("<event>\n").collect();
+    let lines: Vec<String> = events[2].lines().map(str::to_string).collect();
+    let quirk: Vec<f64> = lines[3]
+        .split_whitespace()
+        .skip(6)
+        .take(4)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let mut decayed = format!(" 6{}\n", &lines[0][2..]);
+    decayed.push_str(&format!("{}\n{}\n", lines[1], lines[2]));
+    decayed.push_str(&lines[3].replacen(" 1 1 2 ", " 2 1 2 ", 1));
+    decayed.push('\n');
+    decayed.push_str(&format!("{}\n", lines[4]));
+    for (id, frac, mass) in [(6, 0.7, 172.5), (21, 0.3, 0.0)] {
+        decayed.push_str(&format!(
+            " {id} 1 3 3 0 0 {:?} {:?} {:?} {:?} {mass:?} 0 9\n",
+            frac * quirk[0],
+            frac * quirk[1],
+            frac * quirk[2],
+            frac * quirk[3]
+        ));
+    }
+    decayed.push_str("</event>\n");
+    let rest: String = events[3..]
+        .iter()
+        .map(|e| format!("<event>\n{e}"))
+        .collect();
+    let text = format!(
+        "{}<event>\n{}<event>\n{decayed}{rest}",
+        events[0], events[1]
+    );
+    assert!(
+        !text.contains("</LesHouchesEvents>\n</LesHouchesEvents>")
+            && text.ends_with("</LesHouchesEvents>\n")
+    );
+    let prod = file(dir.path(), "decayed.lhe", text);
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("out{threads}.hepmc2"));
+        let args = [
+            path_str(&prod),
+            "--efrac",
+            "0.5",
+            "--quirk-pid",
+            "8",
+            "--threads",
+            threads,
+            "-o",
+            path_str(&out),
+        ];
+        let r = run(MERGE, &args);
+        assert_eq!(r.code, Some(3), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("decayed.lhe (event 2, number 2): particle 3 (id 8), taken for the quirk, decays into 2 particles")
+                && r.stderr.contains("is --quirk-pid 8 the quirk's id?"),
+            "{}",
+            r.stderr
+        );
+        assert!(!out.exists());
+        let mut skip = args.to_vec();
+        skip.push("--skip-bad");
+        let r = run(MERGE, &skip);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("events: 3 in, 2 out, 1 skipped"),
+            "{}",
+            r.stderr
+        );
+        assert_eq!(read_events(&out).len(), 2);
+    }
+}
+
 /// `production_lhe(6)` whose events carry one `<rwgt>` weight of this id.
 fn lhe_with_weight_id(id: &str) -> String {
     production_lhe(6, &[]).replace(

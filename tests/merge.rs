@@ -126,6 +126,47 @@ fn no_quirk_pair_is_an_error_naming_the_event() {
     );
 }
 
+/// A quirk that decays (its last copy ends in a vertex with outgoing
+/// particles) is not merged: its daughters carry its energy already, and the
+/// annihilation would count it twice in the final state. The error names the
+/// event, the particle, its id and its daughters, and doubts the quirk id.
+#[test]
+fn a_quirk_that_decays_is_an_error_naming_the_event_and_the_particle() {
+    let mut ev = production(1000.0, [100.0, 50.0, 300.0]);
+    let q = ev.particles[2].momentum;
+    ev.particles[2].status = 2;
+    let vd = ev.add_vertex(Vertex::default());
+    ev.add_incoming(vd, quirk_merge::event::ParticleId(2));
+    for frac in [0.4, 0.6] {
+        let d = ev.add_particle(Particle::new(6, 1, q * frac, 0.0));
+        ev.add_outgoing(vd, d);
+    }
+    for (pid, says) in [
+        (None, "(is it a quirk? give --quirk-pid)"),
+        (Some(8), "(is --quirk-pid 8 the quirk's id?)"),
+    ] {
+        let mut m = Merger::new(MergeConfig {
+            quirk_pid: pid,
+            ..config(0.5)
+        })
+        .unwrap();
+        let mut out = Event::new();
+        let e = m
+            .merge_event(0, &ev, None, &mut out, "file.hepmc (event 3)")
+            .unwrap_err();
+        assert!(
+            matches!(e, quirk_merge::Error::Event { .. }),
+            "not an event error: {e:?}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains("file.hepmc (event 3): particle 3 (id 8), taken for the quirk, decays into 2 particles")
+                && msg.contains(says),
+            "{msg}"
+        );
+    }
+}
+
 #[test]
 fn every_written_vertex_conserves_four_momentum() {
     for efrac in [0.0, 0.2, 1.0] {
