@@ -148,8 +148,9 @@ impl std::fmt::Display for ConvertSummary {
     }
 }
 
-/// The output format for a name and an optional `--to`.
-pub fn output_format(path: &str, to: Option<Format>) -> Result<Format> {
+/// The output format for a name and an optional format option (`--to` in
+/// quirk-convert, `--format` in quirk-merge: `option` names it in the error).
+pub fn output_format(path: &str, to: Option<Format>, option: &str) -> Result<Format> {
     if let Some(f) = to {
         return Ok(f);
     }
@@ -159,7 +160,7 @@ pub fn output_format(path: &str, to: Option<Format>) -> Result<Format> {
     }
     Format::from_extension(path).ok_or_else(|| {
         Error::Usage(format!(
-            "cannot tell the output format from '{path}': name it .lhe, .hepmc2, .hepmc3 or .jsonl (optionally .gz), or give --to"
+            "cannot tell the output format from '{path}': name it .lhe, .hepmc2, .hepmc3 or .jsonl (optionally .gz), or give {option}"
         ))
     })
 }
@@ -176,7 +177,7 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
     if opts.threads > 1 {
         return convert_parallel(inputs, output, opts);
     }
-    let format = output_format(output, opts.to)?;
+    let format = output_format(output, opts.to, "--to")?;
     let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
     let mut summary = ConvertSummary::default();
     let mut event = Event::new();
@@ -336,7 +337,7 @@ fn convert_parallel(
 ) -> Result<ConvertSummary> {
     use crate::pipeline::ordered;
     use std::sync::{Arc, Mutex};
-    let format = output_format(output, opts.to)?;
+    let format = output_format(output, opts.to, "--to")?;
     let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
     let in_pieces = max_events
         .is_none()

@@ -402,6 +402,87 @@ fn usage_errors_exit_1_and_write_nothing() {
     assert!(part_files(dir.path()).is_empty());
 }
 
+/// quirk-merge's messages name its own options: an output name of no known
+/// format asks for `--format` (quirk-convert's `--to` is not one of them),
+/// `--format jsonl` is what `-o x.jsonl` writes, and a HepMC line too long for
+/// Delphes (a production event's 1500 weights) suggests `--max-weights` or
+/// `--no-line-limit`, both of which quirk-merge takes.
+#[test]
+fn merge_messages_name_its_own_options() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(2, &[]));
+    let p = path_str(&prod);
+    let odd = dir.path().join("merged.out");
+    let r = run(MERGE, &[p, "--efrac", "0.5", "-q", "-o", path_str(&odd)]);
+    assert_eq!(r.code, Some(1), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("cannot tell the output format") && r.stderr.contains("give --format"),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("--to"), "{}", r.stderr);
+    let by_name = dir.path().join("merged.jsonl");
+    let r = run(
+        MERGE,
+        &[p, "--efrac", "0.5", "-q", "-o", path_str(&by_name)],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let r = run(
+        MERGE,
+        &[
+            p,
+            "--efrac",
+            "0.5",
+            "-q",
+            "--format",
+            "jsonl",
+            "-o",
+            path_str(&odd),
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(
+        std::fs::read(&odd).unwrap(),
+        std::fs::read(&by_name).unwrap()
+    );
+
+    let names: String = (0..1500)
+        .map(|i| format!("<weight id='rwgt_{i}'> variation {i} </weight>\n"))
+        .collect();
+    let values: String = (0..1500)
+        .map(|i| format!("<wgt id='rwgt_{i}'> 0.5 </wgt>\n"))
+        .collect();
+    let many = production_lhe(2, &[])
+        .replace("<header>\n", &format!("<header>\n<initrwgt>\n<weightgroup name='scale'>\n{names}</weightgroup>\n</initrwgt>\n"))
+        .replace("</event>\n", &format!("<rwgt>\n{values}</rwgt>\n</event>\n"));
+    let many = file(dir.path(), "many.lhe", many);
+    let out = dir.path().join("many.hepmc2");
+    let base = [
+        path_str(&many),
+        "--efrac",
+        "0.5",
+        "-q",
+        "-o",
+        path_str(&out),
+    ];
+    let r = run(MERGE, &base);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("keep fewer weights (--max-weights N) or allow long lines (--no-line-limit)"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+    for extra in [["--no-line-limit", ""], ["--max-weights", "10"]] {
+        let mut args = base.to_vec();
+        args.extend(extra.iter().filter(|a| !a.is_empty()));
+        let r = run(MERGE, &args);
+        assert_eq!(r.code, Some(0), "{extra:?}: {}", r.stderr);
+        assert_eq!(read_events(&out).len(), 2);
+    }
+}
+
 /// Run with a time limit: a run that does not end in `secs` is killed and the test fails.
 fn run_with_timeout(program: &str, args: &[&str], secs: u64) -> Run {
     let mut child = Command::new(program)

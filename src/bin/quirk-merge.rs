@@ -52,7 +52,7 @@ struct Args {
     /// Output file (`-`: standard output); `.gz` compresses.
     #[arg(short = 'o', long = "output", value_name = "OUT", default_value = "-")]
     output: String,
-    /// Output format (default: from the output name; HepMC2 on standard output).
+    /// Output format: hepmc2, hepmc3, lhe or jsonl (default: from the output name; HepMC2 on standard output).
     #[arg(long, value_parser = parse_format)]
     format: Option<Format>,
     /// Quirk PDG id (default: detect the heavy non-Standard-Model +id/-id pair).
@@ -96,6 +96,9 @@ struct Args {
     /// Keep only the first K event weights.
     #[arg(long, value_name = "K")]
     max_weights: Option<usize>,
+    /// Allow HepMC lines longer than Delphes' 16 KiB limit (a production event's many weights or long attributes).
+    #[arg(long)]
+    no_line_limit: bool,
     /// Worker threads for merging, formatting and compressing (the output bytes do not depend on it).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
     threads: u64,
@@ -112,9 +115,9 @@ enum Pi0Arg {
 
 fn parse_format(s: &str) -> Result<Format, String> {
     match Format::from_name(s) {
-        Some(f @ (Format::HepMC2 | Format::HepMC3 | Format::Lhe)) => Ok(f),
+        Some(f @ (Format::HepMC2 | Format::HepMC3 | Format::Lhe | Format::Jsonl)) => Ok(f),
         _ => Err(format!(
-            "unknown output format '{s}': expected hepmc2, hepmc3 or lhe"
+            "unknown output format '{s}': expected hepmc2, hepmc3, lhe or jsonl"
         )),
     }
 }
@@ -133,7 +136,7 @@ fn run(args: Args) -> anyhow::Result<()> {
     };
     cli::stdin_at_most_once(inputs())?;
     cli::output_is_not_input(&args.output, inputs())?;
-    let format = quirk_merge::convert::output_format(&args.output, args.format)?;
+    let format = quirk_merge::convert::output_format(&args.output, args.format, "--format")?;
     let job = MergeJob {
         production: args.production,
         jets: args.jets,
@@ -146,7 +149,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 .precision
                 .map_or(FloatStyle::Shortest, FloatStyle::Scientific),
             max_weights: args.max_weights,
-            no_line_limit: false,
+            no_line_limit: args.no_line_limit,
         },
         config: MergeConfig {
             efrac: args.efrac,
