@@ -76,6 +76,14 @@ pub struct MergeConfig {
     pub seed: u64,
     /// Relative tolerance on |M_scalar - 2m| / 2m before a warning is counted.
     pub mass_tolerance: f64,
+    /// The merged events are written as LHE: the jets event's tree is copied
+    /// as quirk-convert writes a showered event to LHE (README "HepMC to
+    /// LHE"), only the scalar, the resonances (status 22) and the final state
+    /// (status 1), each produced by its nearest kept ancestors; the shower and
+    /// hadronisation history between them, whose statuses (Pythia's 23, 51,
+    /// 71, ...) LHE has no code for, is left out. The pipeline sets it for
+    /// LHE output.
+    pub lhe_output: bool,
 }
 
 impl Default for MergeConfig {
@@ -88,6 +96,7 @@ impl Default for MergeConfig {
             invisible: true,
             seed: 1,
             mass_tolerance: 0.05,
+            lhe_output: false,
         }
     }
 }
@@ -1179,6 +1188,9 @@ impl Merger {
                 }
             }
         }
+        if self.config.lhe_output {
+            return self.copy_tree_for_lhe(src, root, out, &in_tree, copy_particle);
+        }
         // 3. particles in source order, root first
         let mut root_copy = copy_particle(src.particle(root));
         root_copy.status = 2;
@@ -1209,6 +1221,110 @@ impl Merger {
             }
             for &o in sv.outgoing.iter() {
                 out.add_outgoing(nv, ParticleId(self.map[&o.0]));
+            }
+        }
+        Ok((new_root, vertices))
+    }
+
+    /// The tree of `root` (the particles flagged in `in_tree`, a checked
+    /// self-contained tree) as LHE can hold it ([`MergeConfig::lhe_output`]):
+    /// the root, then its descendants of status 1 and 22 in source order, each
+    /// produced in one vertex per distinct set of nearest kept ancestors (the
+    /// root's own decay vertex for most). Each such vertex conserves
+    /// four-momentum when the tree's vertices did. Vertex positions are left
+    /// at the origin: LHE drops them.
+    fn copy_tree_for_lhe(
+        &mut self,
+        src: &Event,
+        root: ParticleId,
+        out: &mut Event,
+        in_tree: &[bool],
+        copy_particle: impl Fn(&Particle) -> Particle,
+    ) -> std::result::Result<(ParticleId, Vec<VertexId>), String> {
+        let kept = |i: usize| i == root.index() || matches!(src.particles[i].status, 1 | 22);
+        let in_tree = |i: usize| in_tree.get(i).copied().unwrap_or(false);
+        // The nearest kept ancestors of each vertex of the tree, memoised (a
+        // final-state hadron's walk up goes through the whole shower): a
+        // post-order walk up the production vertices of the particles left
+        // out; a vertex met again while in progress (no cycle passed the
+        // check, but never loop) adds nothing.
+        let nv = src.vertices.len();
+        let mut memo: Vec<Option<Vec<u32>>> = vec![None; nv];
+        let mut in_progress = vec![false; nv];
+        let left_out_parent = |q: usize| -> Option<usize> {
+            if !in_tree(q) || kept(q) {
+                return None;
+            }
+            src.particles[q]
+                .production_vertex
+                .map(|w| w.index())
+                .filter(|&w| w < nv)
+        };
+        let mut stack: Vec<(usize, bool)> = Vec::new();
+        let mut groups: Vec<(Vec<u32>, Vec<u32>)> = Vec::new();
+        for i in (0..src.particles.len()).filter(|&i| in_tree(i) && kept(i) && i != root.index()) {
+            let mut ancestors = match src.particles[i].production_vertex.map(|v| v.index()) {
+                Some(v) if v < nv => {
+                    stack.push((v, false));
+                    while let Some((u, expanded)) = stack.pop() {
+                        if memo[u].is_some() {
+                            continue;
+                        }
+                        if !expanded {
+                            in_progress[u] = true;
+                            stack.push((u, true));
+                            for &q in src.vertices[u].incoming.iter() {
+                                if let Some(w) = left_out_parent(q.index()) {
+                                    if memo[w].is_none() && !in_progress[w] {
+                                        stack.push((w, false));
+                                    }
+                                }
+                            }
+                            continue;
+                        }
+                        let mut set = Vec::new();
+                        for &q in src.vertices[u].incoming.iter() {
+                            let q = q.index();
+                            if in_tree(q) && kept(q) {
+                                set.push(q as u32);
+                            } else if let Some(w) = left_out_parent(q) {
+                                set.extend(memo[w].iter().flatten().copied());
+                            }
+                        }
+                        set.sort_unstable();
+                        set.dedup();
+                        in_progress[u] = false;
+                        memo[u] = Some(set);
+                    }
+                    memo[v].clone().unwrap_or_default()
+                }
+                _ => Vec::new(),
+            };
+            if ancestors.is_empty() {
+                ancestors.push(root.0);
+            }
+            match groups.iter_mut().find(|g| g.0 == ancestors) {
+                Some(g) => g.1.push(i as u32),
+                None => groups.push((ancestors, vec![i as u32])),
+            }
+        }
+        let mut root_copy = copy_particle(src.particle(root));
+        root_copy.status = 2;
+        let new_root = out.add_particle(root_copy);
+        self.map.insert(root.0, new_root.0);
+        for i in (0..src.particles.len()).filter(|&i| in_tree(i) && kept(i) && i != root.index()) {
+            let id = out.add_particle(copy_particle(&src.particles[i]));
+            self.map.insert(i as u32, id.0);
+        }
+        let mut vertices = Vec::new();
+        for (ancestors, children) in &groups {
+            let nv = out.add_vertex(Vertex::default());
+            vertices.push(nv);
+            for &a in ancestors {
+                out.add_incoming(nv, ParticleId(self.map[&a]));
+            }
+            for &c in children {
+                out.add_outgoing(nv, ParticleId(self.map[&c]));
             }
         }
         Ok((new_root, vertices))

@@ -302,6 +302,15 @@ struct Start {
     jets: Option<JetsSource>,
 }
 
+/// The job's merge settings, with [`MergeConfig::lhe_output`] set for LHE
+/// output: LHE has no status for a jets tree's shower history.
+fn merger_config(job: &MergeJob) -> crate::merge::MergeConfig {
+    crate::merge::MergeConfig {
+        lhe_output: job.config.lhe_output || job.format == Format::Lhe,
+        ..job.config
+    }
+}
+
 fn start(job: &MergeJob) -> Result<Start> {
     let (skip, max_events) = crate::convert::select_range(
         std::slice::from_ref(&job.production),
@@ -309,7 +318,7 @@ fn start(job: &MergeJob) -> Result<Start> {
         job.max_events,
         job.chunk,
     )?;
-    let merger = Merger::new(job.config)?;
+    let merger = Merger::new(merger_config(job))?;
     let reader = io::open_reader(&job.production)?;
     let jets = match &job.jets {
         Some(p) => Some(JetsSource::open(
@@ -516,7 +525,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     ordered::run(
         &spec,
         source,
-        || Merger::new(job.config),
+        || Merger::new(merger_config(job)),
         process,
         skippable,
         account,

@@ -1059,3 +1059,146 @@ fn recycled_jets_in_mev_and_cm_are_converted_cached_or_read_again() {
         }
     }
 }
+
+/// A jets event as Pythia writes it: the scalar (status 22) decays to two
+/// gluons (23), each splitting in the shower (51); two strings each take a
+/// parton of either side (the first string's two are not adjacent) and
+/// hadronise into pions (1) and a pi0 (2) that decays to two photons.
+fn showered_jets_event(ms: f64) -> Event {
+    let mut ev = Event::new();
+    let s = FourVector::from_p3_mass(200.0, 0.0, -500.0, ms);
+    let b = ev.add_particle(Particle::new(2212, 4, s, ms));
+    let sid = ev.add_particle(Particle::new(35, 22, s, ms));
+    let v0 = ev.add_vertex(Vertex::default());
+    ev.add_incoming(v0, b);
+    ev.add_outgoing(v0, sid);
+    let vd = ev.add_vertex(Vertex::default());
+    ev.add_incoming(vd, sid);
+    let half = 0.5 * ms;
+    let mut partons = Vec::new();
+    for sign in [1.0, -1.0] {
+        let g = FourVector::new(sign * half * 0.6, sign * half * 0.8, 0.0, half)
+            .boost(s.boost_to_lab());
+        let gid = ev.add_particle(Particle::new(21, 23, g, 0.0));
+        ev.add_outgoing(vd, gid);
+        let vs = ev.add_vertex(Vertex::default());
+        ev.add_incoming(vs, gid);
+        for frac in [0.4, 0.6] {
+            let pid = ev.add_particle(Particle::new(21, 51, g * frac, 0.0));
+            ev.add_outgoing(vs, pid);
+            partons.push(pid);
+        }
+    }
+    // strings (a1, b2) and (a2, b1)
+    for (x, y, hadrons) in [
+        (
+            partons[0],
+            partons[3],
+            &[(211, 1, 0.5), (-211, 1, 0.3), (111, 2, 0.2)][..],
+        ),
+        (partons[1], partons[2], &[(211, 1, 0.6), (-211, 1, 0.4)][..]),
+    ] {
+        let total = ev.particle(x).momentum + ev.particle(y).momentum;
+        let vh = ev.add_vertex(Vertex::default());
+        ev.add_incoming(vh, x);
+        ev.add_incoming(vh, y);
+        for &(id, status, frac) in hadrons {
+            let h = ev.add_particle(Particle::new(id, status, total * frac, 0.0));
+            ev.add_outgoing(vh, h);
+            if status == 2 {
+                let vp = ev.add_vertex(Vertex::default());
+                ev.add_incoming(vp, h);
+                for _ in 0..2 {
+                    let g = ev.add_particle(Particle::new(22, 1, total * frac * 0.5, 0.0));
+                    ev.add_outgoing(vp, g);
+                }
+            }
+        }
+    }
+    ev
+}
+
+/// LHE output with a showered jets sample is valid LHE, as quirk-convert
+/// writes a showered event: the jets tree's shower and hadronisation history
+/// (statuses 23, 51, a decayed pi0) is left out, so every ISTUP is an LHE
+/// code, and the hadrons' mothers are their nearest kept ancestor, the scalar
+/// (a string's two non-adjacent partons gave the range between them); the
+/// final state still carries exactly the quirk pair's four-momentum.
+#[test]
+fn lhe_output_with_jets_keeps_the_scalar_and_the_final_state() {
+    use quirk_merge::io::Format;
+    let dir = tempfile::tempdir().unwrap();
+    let prod = dir.path().join("prod.lhe");
+    let jets = dir.path().join("jets.hepmc2");
+    write_events(
+        &prod,
+        Format::Lhe,
+        &[
+            production(1000.0, [100.0, 50.0, 300.0]),
+            production(1000.0, [-80.0, 20.0, -100.0]),
+        ],
+    );
+    write_events(
+        &jets,
+        Format::HepMC2,
+        &[showered_jets_event(2000.0), showered_jets_event(1990.0)],
+    );
+    let mut texts = Vec::new();
+    for threads in [1, 2] {
+        let out = dir.path().join(format!("out{threads}.lhe"));
+        let mut job = merge_job(
+            prod.to_str().unwrap(),
+            Some(jets.to_str().unwrap()),
+            out.to_str().unwrap(),
+            threads,
+        );
+        job.format = Format::Lhe;
+        let stats = run_merge(&job).unwrap();
+        assert_eq!(stats.events_out, 2);
+        assert!(stats.max_violation < 1e-9, "{}", stats.max_violation);
+        texts.push(std::fs::read_to_string(&out).unwrap());
+    }
+    assert_eq!(texts[0], texts[1]);
+    for block in texts[0].split("<event>\n").skip(1) {
+        let lines: Vec<&str> = block.lines().collect();
+        let n: usize = lines[0].split_whitespace().next().unwrap().parse().unwrap();
+        let rows: Vec<Vec<f64>> = lines[1..=n]
+            .iter()
+            .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+            .collect();
+        let istup: Vec<i32> = rows.iter().map(|r| r[1] as i32).collect();
+        assert!(
+            istup.iter().all(|s| [-1, 1, -2, 2, 3, -9].contains(s)),
+            "{istup:?}"
+        );
+        let scalar = 1 + rows.iter().position(|r| r[0] == 35.0).expect("the scalar");
+        let charged: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0].abs() == 211.0).collect();
+        // the radiated pions' mothers are the quirks, the jets' pions' the scalar
+        let from_scalar: Vec<&&Vec<f64>> =
+            charged.iter().filter(|r| r[2] as usize == scalar).collect();
+        assert_eq!(from_scalar.len(), 4, "{block}");
+        for r in from_scalar {
+            assert!(r[3] as usize == scalar || r[3] == 0.0, "{r:?}");
+        }
+        for r in &rows {
+            let (m1, m2) = (r[2] as usize, r[3] as usize);
+            assert!(
+                m2 == 0 || m2 <= m1 + 1,
+                "a mother range of more than two: {r:?}"
+            );
+        }
+        // the production event's final state was the pair alone
+        let sum = |keep: &dyn Fn(&Vec<f64>) -> bool, k: usize| -> f64 {
+            rows.iter().filter(|r| keep(r)).map(|r| r[k]).sum()
+        };
+        let pair_e = sum(&|r| r[0].abs() == 8.0, 9);
+        for k in 6..10 {
+            let fin = sum(&|r| r[1] == 1.0, k);
+            let pair = sum(&|r| r[0].abs() == 8.0, k);
+            assert!(
+                (fin - pair).abs() < 1e-9 * pair_e,
+                "component {k}: {fin} against {pair}"
+            );
+        }
+    }
+}

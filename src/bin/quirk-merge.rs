@@ -165,6 +165,8 @@ fn run(args: Args) -> anyhow::Result<()> {
             invisible: !args.no_invisible,
             seed: args.seed,
             mass_tolerance: args.mass_tolerance,
+            // (set by the pipeline for LHE output)
+            lhe_output: false,
         },
         skip: args.skip,
         max_events: args.events,
