@@ -5,7 +5,9 @@
 //! 1. the quirk pair is found (`quirk_pid`, or detected: the heavy
 //!    non-Standard-Model `+id/-id` pair; the last copy of each when a shower
 //!    made several); P = p(q') + p(q'bar), M = sqrt(P^2), m = the mean of the two
-//!    quirks' invariant masses, E_kin = M - 2m;
+//!    quirks' invariant masses, E_kin = M - 2m; a quirk that decays (ends in
+//!    a vertex with outgoing particles) is an error for the event: quirks are
+//!    stable, and its daughters would carry its energy a second time;
 //! 2. pions for E_pi = efrac * E_kin are radiated in the diquirk rest frame
 //!    ([`crate::radiation`]) and boosted with beta = P/P_E;
 //! 3. the annihilation: the next event of the jets sample supplies a heavy
@@ -74,6 +76,14 @@ pub struct MergeConfig {
     pub seed: u64,
     /// Relative tolerance on |M_scalar - 2m| / 2m before a warning is counted.
     pub mass_tolerance: f64,
+    /// The merged events are written as LHE: the jets event's tree is copied
+    /// as quirk-convert writes a showered event to LHE (README "HepMC to
+    /// LHE"), only the scalar, the resonances (status 22) and the final state
+    /// (status 1), each produced by its nearest kept ancestors; the shower and
+    /// hadronisation history between them, whose statuses (Pythia's 23, 51,
+    /// 71, ...) LHE has no code for, is left out. The pipeline sets it for
+    /// LHE output.
+    pub lhe_output: bool,
 }
 
 impl Default for MergeConfig {
@@ -86,6 +96,7 @@ impl Default for MergeConfig {
             invisible: true,
             seed: 1,
             mass_tolerance: 0.05,
+            lhe_output: false,
         }
     }
 }
@@ -103,6 +114,13 @@ impl MergeConfig {
         if let Some(q) = self.quirk_pid {
             if q == 0 {
                 return Err(Error::Usage("--quirk-pid must be a nonzero PDG id".into()));
+            }
+            // the quirk is +|id| and the antiquirk -|id|: i32::MIN has no positive
+            // counterpart (its absolute value wraps to itself)
+            if q == i32::MIN {
+                return Err(Error::Usage(format!(
+                    "--quirk-pid {q} has no antiparticle id (+2147483648 is beyond the 32-bit PDG ids); give the quirk's id"
+                )));
             }
         }
         if let Some(s) = self.scalar_pid {
@@ -639,7 +657,10 @@ pub fn find_quirk_pair(ev: &Event, pid: Option<i32>) -> std::result::Result<Quir
         }
     };
     if let Some(id) = pid {
-        return pick(id.abs());
+        let Some(id) = id.checked_abs() else {
+            return Err(format!("quirk id {id} has no antiparticle id"));
+        };
+        return pick(id);
     }
     let mut best: Option<(f64, i32)> = None;
     for &i in &lasts {
@@ -815,6 +836,31 @@ impl Merger {
             None => err(message),
         };
         let pair = find_quirk_pair(prod, self.config.quirk_pid).map_err(err)?;
+        // A quirk is stable: it annihilates only after the pair has de-excited.
+        // One that decays (an LHE decay chain, a HepMC last copy ending in a
+        // vertex with outgoing particles) is not a quirk this model can merge:
+        // its daughters already carry its energy, and the annihilation would
+        // put it in the final state a second time.
+        for q in [pair.quirk, pair.antiquirk] {
+            let p = prod.particle(q);
+            let daughters = p
+                .end_vertex
+                .and_then(|v| prod.vertices.get(v.index()))
+                .map_or(0, |v| v.outgoing.len());
+            if daughters > 0 {
+                let hint = match self.config.quirk_pid {
+                    Some(id) => format!("is --quirk-pid {id} the quirk's id?"),
+                    None => "is it a quirk? give --quirk-pid".to_string(),
+                };
+                return Err(err(format!(
+                    "particle {} (id {}), taken for the {}, decays into {daughters} particle{}: a quirk is stable and annihilates only after the pair de-excites, so the event cannot be merged ({hint})",
+                    particle_label(prod, q),
+                    p.pdg_id,
+                    if q == pair.quirk { "quirk" } else { "antiquirk" },
+                    if daughters == 1 { "" } else { "s" },
+                )));
+            }
+        }
         let pq = prod.particle(pair.quirk).momentum;
         let pqb = prod.particle(pair.antiquirk).momentum;
         if !(pq.is_finite() && pqb.is_finite()) {
@@ -915,7 +961,8 @@ impl Merger {
         for q in [pair.quirk, pair.antiquirk] {
             let old = out.particles[q.index()].end_vertex;
             if let Some(v) = old {
-                // a quirk that already ended somewhere (it should not): detach it
+                // a quirk ending in a vertex with no outgoing particle (one that
+                // decays was refused above): detach it
                 out.vertices[v.index()].incoming.retain(|x| *x != q);
             }
             out.particles[q.index()].status = 2;
@@ -1152,6 +1199,9 @@ impl Merger {
                 }
             }
         }
+        if self.config.lhe_output {
+            return self.copy_tree_for_lhe(src, root, out, &in_tree, copy_particle);
+        }
         // 3. particles in source order, root first
         let mut root_copy = copy_particle(src.particle(root));
         root_copy.status = 2;
@@ -1183,6 +1233,110 @@ impl Merger {
             }
             for &o in sv.outgoing.iter() {
                 out.add_outgoing(nv, ParticleId(self.map[&o.0]));
+            }
+        }
+        Ok((new_root, vertices))
+    }
+
+    /// The tree of `root` (the particles flagged in `in_tree`, a checked
+    /// self-contained tree) as LHE can hold it ([`MergeConfig::lhe_output`]):
+    /// the root, then its descendants of status 1 and 22 in source order, each
+    /// produced in one vertex per distinct set of nearest kept ancestors (the
+    /// root's own decay vertex for most). Each such vertex conserves
+    /// four-momentum when the tree's vertices did. Vertex positions are left
+    /// at the origin: LHE drops them.
+    fn copy_tree_for_lhe(
+        &mut self,
+        src: &Event,
+        root: ParticleId,
+        out: &mut Event,
+        in_tree: &[bool],
+        copy_particle: impl Fn(&Particle) -> Particle,
+    ) -> std::result::Result<(ParticleId, Vec<VertexId>), String> {
+        let kept = |i: usize| i == root.index() || matches!(src.particles[i].status, 1 | 22);
+        let in_tree = |i: usize| in_tree.get(i).copied().unwrap_or(false);
+        // The nearest kept ancestors of each vertex of the tree, memoised (a
+        // final-state hadron's walk up goes through the whole shower): a
+        // post-order walk up the production vertices of the particles left
+        // out; a vertex met again while in progress (no cycle passed the
+        // check, but never loop) adds nothing.
+        let nv = src.vertices.len();
+        let mut memo: Vec<Option<Vec<u32>>> = vec![None; nv];
+        let mut in_progress = vec![false; nv];
+        let left_out_parent = |q: usize| -> Option<usize> {
+            if !in_tree(q) || kept(q) {
+                return None;
+            }
+            src.particles[q]
+                .production_vertex
+                .map(|w| w.index())
+                .filter(|&w| w < nv)
+        };
+        let mut stack: Vec<(usize, bool)> = Vec::new();
+        let mut groups: Vec<(Vec<u32>, Vec<u32>)> = Vec::new();
+        for i in (0..src.particles.len()).filter(|&i| in_tree(i) && kept(i) && i != root.index()) {
+            let mut ancestors = match src.particles[i].production_vertex.map(|v| v.index()) {
+                Some(v) if v < nv => {
+                    stack.push((v, false));
+                    while let Some((u, expanded)) = stack.pop() {
+                        if memo[u].is_some() {
+                            continue;
+                        }
+                        if !expanded {
+                            in_progress[u] = true;
+                            stack.push((u, true));
+                            for &q in src.vertices[u].incoming.iter() {
+                                if let Some(w) = left_out_parent(q.index()) {
+                                    if memo[w].is_none() && !in_progress[w] {
+                                        stack.push((w, false));
+                                    }
+                                }
+                            }
+                            continue;
+                        }
+                        let mut set = Vec::new();
+                        for &q in src.vertices[u].incoming.iter() {
+                            let q = q.index();
+                            if in_tree(q) && kept(q) {
+                                set.push(q as u32);
+                            } else if let Some(w) = left_out_parent(q) {
+                                set.extend(memo[w].iter().flatten().copied());
+                            }
+                        }
+                        set.sort_unstable();
+                        set.dedup();
+                        in_progress[u] = false;
+                        memo[u] = Some(set);
+                    }
+                    memo[v].clone().unwrap_or_default()
+                }
+                _ => Vec::new(),
+            };
+            if ancestors.is_empty() {
+                ancestors.push(root.0);
+            }
+            match groups.iter_mut().find(|g| g.0 == ancestors) {
+                Some(g) => g.1.push(i as u32),
+                None => groups.push((ancestors, vec![i as u32])),
+            }
+        }
+        let mut root_copy = copy_particle(src.particle(root));
+        root_copy.status = 2;
+        let new_root = out.add_particle(root_copy);
+        self.map.insert(root.0, new_root.0);
+        for i in (0..src.particles.len()).filter(|&i| in_tree(i) && kept(i) && i != root.index()) {
+            let id = out.add_particle(copy_particle(&src.particles[i]));
+            self.map.insert(i as u32, id.0);
+        }
+        let mut vertices = Vec::new();
+        for (ancestors, children) in &groups {
+            let nv = out.add_vertex(Vertex::default());
+            vertices.push(nv);
+            for &a in ancestors {
+                out.add_incoming(nv, ParticleId(self.map[&a]));
+            }
+            for &c in children {
+                out.add_outgoing(nv, ParticleId(self.map[&c]));
             }
         }
         Ok((new_root, vertices))

@@ -323,6 +323,20 @@ fn usage_errors_exit_1_and_write_nothing() {
             ],
             "--skip-bad",
         ),
+        // i32::MIN has no antiparticle id: a usage error, not an error for every event
+        (
+            MERGE,
+            vec![
+                prod,
+                "--efrac",
+                "0.5",
+                "--quirk-pid",
+                "-2147483648",
+                "-o",
+                out_s,
+            ],
+            "--quirk-pid -2147483648 has no antiparticle id",
+        ),
         (CONVERT, vec![prod, out_s, "--bogus"], "--bogus"),
         (CONVERT, vec![prod], "give an input and an output file"),
         (
@@ -386,6 +400,87 @@ fn usage_errors_exit_1_and_write_nothing() {
     );
     assert!(!odd.exists());
     assert!(part_files(dir.path()).is_empty());
+}
+
+/// quirk-merge's messages name its own options: an output name of no known
+/// format asks for `--format` (quirk-convert's `--to` is not one of them),
+/// `--format jsonl` is what `-o x.jsonl` writes, and a HepMC line too long for
+/// Delphes (a production event's 1500 weights) suggests `--max-weights` or
+/// `--no-line-limit`, both of which quirk-merge takes.
+#[test]
+fn merge_messages_name_its_own_options() {
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(2, &[]));
+    let p = path_str(&prod);
+    let odd = dir.path().join("merged.out");
+    let r = run(MERGE, &[p, "--efrac", "0.5", "-q", "-o", path_str(&odd)]);
+    assert_eq!(r.code, Some(1), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("cannot tell the output format") && r.stderr.contains("give --format"),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("--to"), "{}", r.stderr);
+    let by_name = dir.path().join("merged.jsonl");
+    let r = run(
+        MERGE,
+        &[p, "--efrac", "0.5", "-q", "-o", path_str(&by_name)],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let r = run(
+        MERGE,
+        &[
+            p,
+            "--efrac",
+            "0.5",
+            "-q",
+            "--format",
+            "jsonl",
+            "-o",
+            path_str(&odd),
+        ],
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(
+        std::fs::read(&odd).unwrap(),
+        std::fs::read(&by_name).unwrap()
+    );
+
+    let names: String = (0..1500)
+        .map(|i| format!("<weight id='rwgt_{i}'> variation {i} </weight>\n"))
+        .collect();
+    let values: String = (0..1500)
+        .map(|i| format!("<wgt id='rwgt_{i}'> 0.5 </wgt>\n"))
+        .collect();
+    let many = production_lhe(2, &[])
+        .replace("<header>\n", &format!("<header>\n<initrwgt>\n<weightgroup name='scale'>\n{names}</weightgroup>\n</initrwgt>\n"))
+        .replace("</event>\n", &format!("<rwgt>\n{values}</rwgt>\n</event>\n"));
+    let many = file(dir.path(), "many.lhe", many);
+    let out = dir.path().join("many.hepmc2");
+    let base = [
+        path_str(&many),
+        "--efrac",
+        "0.5",
+        "-q",
+        "-o",
+        path_str(&out),
+    ];
+    let r = run(MERGE, &base);
+    assert_eq!(r.code, Some(3), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("keep fewer weights (--max-weights N) or allow long lines (--no-line-limit)"),
+        "{}",
+        r.stderr
+    );
+    assert!(!out.exists());
+    for extra in [["--no-line-limit", ""], ["--max-weights", "10"]] {
+        let mut args = base.to_vec();
+        args.extend(extra.iter().filter(|a| !a.is_empty()));
+        let r = run(MERGE, &args);
+        assert_eq!(r.code, Some(0), "{extra:?}: {}", r.stderr);
+        assert_eq!(read_events(&out).len(), 2);
+    }
 }
 
 /// Run with a time limit: a run that does not end in `secs` is killed and the test fails.
@@ -719,6 +814,86 @@ fn lhe_beams_without_partons_convert_to_both_hepmc_formats() {
             per_format.push(n);
         }
         assert_eq!(per_format[0], per_format[1], "{name}");
+    }
+}
+
+/// A production event whose quirk decays (an LHE decay chain `8 ISTUP 2 -> 6 21`)
+/// cannot be merged: exit 3 naming the event and the particle (the old daughters
+/// stayed status 1 beside the annihilation and the final state carried the
+/// quirk's energy twice); `--skip-bad` skips it, with any thread count.
+#[test]
+fn a_quirk_that_decays_is_an_event_error() {
+    let dir = tempdir();
+    let good = production_lhe(3, &[]);
+    // event 2: the quirk is a resonance decaying to a top and a gluon
+    let events: Vec<&str> = good.split("<event>\n").collect();
+    let lines: Vec<String> = events[2].lines().map(str::to_string).collect();
+    let quirk: Vec<f64> = lines[3]
+        .split_whitespace()
+        .skip(6)
+        .take(4)
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let mut decayed = format!(" 6{}\n", &lines[0][2..]);
+    decayed.push_str(&format!("{}\n{}\n", lines[1], lines[2]));
+    decayed.push_str(&lines[3].replacen(" 1 1 2 ", " 2 1 2 ", 1));
+    decayed.push('\n');
+    decayed.push_str(&format!("{}\n", lines[4]));
+    for (id, frac, mass) in [(6, 0.7, 172.5), (21, 0.3, 0.0)] {
+        decayed.push_str(&format!(
+            " {id} 1 3 3 0 0 {:?} {:?} {:?} {:?} {mass:?} 0 9\n",
+            frac * quirk[0],
+            frac * quirk[1],
+            frac * quirk[2],
+            frac * quirk[3]
+        ));
+    }
+    decayed.push_str("</event>\n");
+    let rest: String = events[3..]
+        .iter()
+        .map(|e| format!("<event>\n{e}"))
+        .collect();
+    let text = format!(
+        "{}<event>\n{}<event>\n{decayed}{rest}",
+        events[0], events[1]
+    );
+    assert!(
+        !text.contains("</LesHouchesEvents>\n</LesHouchesEvents>")
+            && text.ends_with("</LesHouchesEvents>\n")
+    );
+    let prod = file(dir.path(), "decayed.lhe", text);
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("out{threads}.hepmc2"));
+        let args = [
+            path_str(&prod),
+            "--efrac",
+            "0.5",
+            "--quirk-pid",
+            "8",
+            "--threads",
+            threads,
+            "-o",
+            path_str(&out),
+        ];
+        let r = run(MERGE, &args);
+        assert_eq!(r.code, Some(3), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("decayed.lhe (event 2, number 2): particle 3 (id 8), taken for the quirk, decays into 2 particles")
+                && r.stderr.contains("is --quirk-pid 8 the quirk's id?"),
+            "{}",
+            r.stderr
+        );
+        assert!(!out.exists());
+        let mut skip = args.to_vec();
+        skip.push("--skip-bad");
+        let r = run(MERGE, &skip);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        assert!(
+            r.stderr.contains("events: 3 in, 2 out, 1 skipped"),
+            "{}",
+            r.stderr
+        );
+        assert_eq!(read_events(&out).len(), 2);
     }
 }
 
