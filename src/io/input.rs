@@ -1,6 +1,7 @@
 //! Opening inputs: files or standard input (`-`), gzip detected from the
-//! magic bytes (multi-member streams read to the end), and the event format
-//! detected from the content.
+//! magic bytes (multi-member streams read to the end; zero bytes after the
+//! last member, tape or block padding, end the input as they do for gzip),
+//! and the event format detected from the content.
 
 use crate::error::{Error, Result};
 use std::fs::File;
@@ -19,6 +20,73 @@ impl<R: Read> Read for Counting<R> {
         let n = self.inner.read(buf)?;
         self.count.fetch_add(n as u64, Ordering::Relaxed);
         Ok(n)
+    }
+}
+
+/// A multi-member gzip stream, decompressed: the members one after another,
+/// as `flate2::bufread::MultiGzDecoder` reads them, except that zero bytes
+/// after a complete member end the stream, as gzip, zcat and Python's gzip
+/// module take them (padding left by tape or block copies; MultiGzDecoder
+/// refuses them as an invalid header, after all the data). Any other bytes
+/// there are an error: a member's header, or not gzip.
+struct Members<R: BufRead> {
+    /// The member being read; `None` at the end of the stream.
+    member: Option<flate2::bufread::GzDecoder<R>>,
+}
+
+impl<R: BufRead> Members<R> {
+    fn new(inner: R) -> Self {
+        Members {
+            member: Some(flate2::bufread::GzDecoder::new(inner)),
+        }
+    }
+}
+
+impl<R: BufRead> Read for Members<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        loop {
+            let Some(member) = self.member.as_mut() else {
+                return Ok(0);
+            };
+            let n = member.read(buf)?;
+            if n > 0 || buf.is_empty() {
+                return Ok(n);
+            }
+            // the member is complete (its trailer checked): what follows it?
+            let Some(mut inner) = self.member.take().map(|m| m.into_inner()) else {
+                return Ok(0);
+            };
+            let next = inner.fill_buf()?;
+            if next.is_empty() {
+                return Ok(0);
+            }
+            if next[0] == 0 {
+                return zero_padding(&mut inner).map(|()| 0);
+            }
+            self.member = Some(flate2::bufread::GzDecoder::new(inner));
+        }
+    }
+}
+
+/// Read `inner` to its end, which must hold only zero bytes.
+fn zero_padding(inner: &mut impl BufRead) -> io::Result<()> {
+    loop {
+        let bytes = match inner.fill_buf() {
+            Ok(b) => b,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if bytes.is_empty() {
+            return Ok(());
+        }
+        if bytes.iter().any(|&b| b != 0) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                "invalid gzip header: bytes other than zero padding after the last gzip member",
+            ));
+        }
+        let n = bytes.len();
+        inner.consume(n);
     }
 }
 
@@ -74,7 +142,7 @@ pub fn from_reader(raw: Box<dyn Read + Send>, name: &str, size: Option<u64>) -> 
     let gzip = magic == [0x1f, 0x8b];
     let buffered = BufReader::with_capacity(INPUT_BUFFER, io::Cursor::new(magic).chain(raw));
     let reader: Box<dyn BufRead + Send> = if gzip {
-        let dec = flate2::bufread::MultiGzDecoder::new(buffered);
+        let dec = Members::new(buffered);
         Box::new(BufReader::with_capacity(INPUT_BUFFER, dec))
     } else {
         Box::new(buffered)
@@ -418,6 +486,40 @@ pub fn chunk_range(i: u64, n: u64, total: u64) -> (u64, u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Zero bytes after the last gzip member (tape or block padding) end the
+    /// input, as for gzip and Python's gzip (MultiGzDecoder refused them as
+    /// an invalid header, and the conversion failed after all the data);
+    /// other bytes after a member, or after the padding, stay an error.
+    #[test]
+    fn zero_padding_after_the_last_gzip_member_ends_the_input() {
+        use std::io::Write;
+        let member = |text: &str| {
+            let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+            enc.write_all(text.as_bytes()).unwrap();
+            enc.finish().unwrap()
+        };
+        let read = |bytes: Vec<u8>| -> io::Result<String> {
+            let mut input = from_reader(Box::new(io::Cursor::new(bytes)), "in.gz", None).unwrap();
+            assert!(input.gzip);
+            let mut out = String::new();
+            input.reader.read_to_string(&mut out).map(|_| out)
+        };
+        let two = [member("first\n"), member("second\n")].concat();
+        assert_eq!(read(two.clone()).unwrap(), "first\nsecond\n");
+        for zeros in [1, 512, 300_000] {
+            let padded = [two.clone(), vec![0; zeros]].concat();
+            assert_eq!(read(padded).unwrap(), "first\nsecond\n", "{zeros} zeros");
+        }
+        for tail in [&b"x"[..], b"not gzip at all", b"\x1f\x8b", b"\0\0\0x"] {
+            let bad = [two.clone(), tail.to_vec()].concat();
+            let e = read(bad).expect_err(&format!("{tail:?}"));
+            assert!(
+                tail[0] != 0 || e.to_string().contains("zero padding"),
+                "{e}"
+            );
+        }
+    }
 
     /// The counter behind `--chunk` finds the events the readers read,
     /// however the reads cut the lines: HepMC2 `E` lines indented (by a
