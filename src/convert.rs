@@ -279,8 +279,11 @@ fn prepare_event(event: &mut Event, combined_xs: Option<(f64, f64)>, renumber: b
 /// a file numbered `1 2 19 .. 24 3 ..`. Numbers inside one input are not
 /// checked (HepMC allows any), nor those of LHE (`numbered` false: it has
 /// none, its events are numbered by position); `--any-order` is for
-/// independent runs whose numbering restarts. The wording is that of
-/// `quirk-observe join`.
+/// independent runs whose numbering restarts, and for the chunks of one
+/// input whose own numbers restart (concatenated runs numbered 1 2 3 1 2 3:
+/// a chunk boundary may fall where they restart, which the check cannot
+/// tell from chunks out of order, so the message names both). The wording
+/// is that of `quirk-observe join`.
 fn check_join_order(
     inputs: &[String],
     input: usize,
@@ -302,7 +305,7 @@ fn check_join_order(
                     event: 1,
                 },
                 message: format!(
-                    "event number {number} after event {previous}, the last of {}: a join takes the chunks of one run in order (1/N .. N/N), each once: give them in order (e.g. `ls chunk_* | sort -V`), or --any-order if these are independent runs whose event numbers restart",
+                    "event number {number} after event {previous}, the last of {}: a join takes the chunks of one run in order (1/N .. N/N), each once: give them in order (e.g. `ls chunk_* | sort -V`); if they are in order, the event numbers restart within the input they were made from (concatenated runs, each numbered from 1) or these are independent runs: --any-order joins them",
                     inputs[k]
                 ),
             });

@@ -1101,6 +1101,67 @@ fn joins_refuse_chunks_out_of_order_or_twice_on_every_thread_count() {
 }
 
 /// Errors in pieces are those of the sequential run: message, line, event.
+/// An input whose own event numbers restart (two runs concatenated,
+/// numbered 1 .. 25 1 .. 25, as quirk-merge keeps them): its chunks, in
+/// order, start lower than the one before. The join is refused as chunks out
+/// of order would be (the check is not weakened), but the message names this
+/// case and `--any-order`, which joins them into the single run's bytes.
+#[test]
+fn chunks_of_an_input_whose_numbers_restart_are_joined_with_any_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let input = to("restarting.hepmc2");
+    let text = edited_hepmc2(|event, line| {
+        Some(match line.strip_prefix("E ") {
+            Some(rest) => {
+                let (_, tail) = rest.split_once(' ').unwrap();
+                format!("E {} {tail}", (event - 1) % 25 + 1)
+            }
+            None => line.to_string(),
+        })
+    });
+    std::fs::write(&input, text).unwrap();
+    let whole = to("whole.hepmc2");
+    convert::convert(
+        std::slice::from_ref(&input),
+        &whole,
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let parts: Vec<String> = (1..=2u64)
+        .map(|i| {
+            let part = to(&format!("chunk_{i}.hepmc2"));
+            let chunk = ConvertOptions {
+                chunk: Some((i, 2)),
+                ..Default::default()
+            };
+            convert::convert(std::slice::from_ref(&input), &part, &chunk).unwrap();
+            part
+        })
+        .collect();
+    let e = convert_in_pieces_of(
+        dir.path(),
+        &parts,
+        "hepmc2",
+        &ConvertOptions::default(),
+        &[2],
+        &[1, 700, 0],
+    )
+    .expect_err("joined");
+    assert!(
+        e.contains("event number 1 after event 25")
+            && e.contains("restart within the input they were made from (concatenated runs")
+            && e.contains("--any-order joins them"),
+        "{e}"
+    );
+    let any_order = ConvertOptions {
+        any_order: true,
+        ..Default::default()
+    };
+    convert_in_pieces_of(dir.path(), &parts, "hepmc2", &any_order, &[2], &[1, 700, 0]).unwrap();
+    assert!(read(&dir.path().join("one.hepmc2")) == read(Path::new(&whole)));
+}
+
 #[test]
 fn convert_in_pieces_fails_as_the_sequential_conversion() {
     let dir = tempfile::tempdir().unwrap();
