@@ -171,7 +171,9 @@ pub fn output_format(path: &str, to: Option<Format>) -> Result<Format> {
 /// It is taken from the reader at the first event written, its processes (the
 /// cross sections: HepMC2's latest `C` line) at the first event selected by
 /// `--skip`: a chunk writes those of the whole conversion, so that chunks
-/// joined are the single run.
+/// joined are the single run. So does an LHE output's synthesised init (its
+/// beams and the process of an input without processes, such as HepMC3's
+/// `GenCrossSection`: [`crate::io::lhe::writer::synthesised_init`]).
 pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result<ConvertSummary> {
     if opts.threads > 1 {
         return convert_parallel(inputs, output, opts);
@@ -188,6 +190,7 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
     };
     let mut run: Option<RunInfo> = None;
     let mut processes = join.processes.clone();
+    let mut init = None;
     let mut last_number = None;
     'inputs: for (k, path) in inputs.iter().enumerate() {
         let mut reader = join.open(path)?;
@@ -195,7 +198,11 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
         loop {
             if max_events.is_some_and(|n| summary.written >= n) {
                 if run.is_none() {
-                    run = Some(first_run(reader.run_info(), processes.as_deref()));
+                    run = Some(begin_run(
+                        reader.run_info(),
+                        processes.as_deref(),
+                        init.as_ref(),
+                    ));
                 }
                 summary.stopped_early = true;
                 break 'inputs;
@@ -216,9 +223,19 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             if summary.read > opts.skip && processes.is_none() {
                 processes = Some(reader.run_info().processes.clone());
             }
+            if summary.read == opts.skip + 1 {
+                init = init_at(format, reader.run_info(), processes.as_deref(), &event);
+            }
             if summary.skipped < skip {
                 summary.skipped += 1;
                 continue;
+            }
+            if run.is_none() {
+                run = Some(begin_run(
+                    reader.run_info(),
+                    processes.as_deref(),
+                    init.as_ref(),
+                ));
             }
             update_run(
                 &mut run,
@@ -243,7 +260,11 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             summary.written += 1;
         }
         if run.is_none() {
-            run = Some(first_run(reader.run_info(), processes.as_deref()));
+            run = Some(begin_run(
+                reader.run_info(),
+                processes.as_deref(),
+                init.as_ref(),
+            ));
         }
     }
     let run = run.unwrap_or_default();
@@ -358,6 +379,7 @@ fn convert_parallel(
     };
     let mut run: Option<RunInfo> = None;
     let mut processes = join.processes.clone();
+    let mut init = None;
     let mut summary = ConvertSummary::default();
     let mut current: Option<Arc<RunInfo>> = None;
     let end_run: Mutex<Option<Arc<RunInfo>>> = Mutex::new(None);
@@ -378,10 +400,10 @@ fn convert_parallel(
             if max_events.is_some_and(|n| summary.written >= n) {
                 if run.is_none() {
                     if let Some(r) = reader.as_ref() {
-                        run = Some(first_run(r.run_info(), processes.as_deref()));
+                        run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
                     } else if let Some(path) = inputs.get(input_index) {
                         let r = join.open(path)?;
-                        run = Some(first_run(r.run_info(), processes.as_deref()));
+                        run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
                     }
                 }
                 if let Ok(mut g) = end_run.lock() {
@@ -403,7 +425,7 @@ fn convert_parallel(
             let Some(r) = reader.as_mut() else { continue };
             if !r.read_event(&mut event)? {
                 if run.is_none() {
-                    run = Some(first_run(r.run_info(), processes.as_deref()));
+                    run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
                 }
                 reader = None;
                 input_index += 1;
@@ -422,9 +444,15 @@ fn convert_parallel(
             if summary.read > opts.skip && processes.is_none() {
                 processes = Some(r.run_info().processes.clone());
             }
+            if summary.read == opts.skip + 1 {
+                init = init_at(format, r.run_info(), processes.as_deref(), &event);
+            }
             if summary.skipped < skip {
                 summary.skipped += 1;
                 continue;
+            }
+            if run.is_none() {
+                run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
             }
             let before = run.as_ref().map(|x| x.weight_names.len());
             update_run(
@@ -516,6 +544,39 @@ fn first_run(this_run: &RunInfo, processes: Option<&[Process]>) -> RunInfo {
     let mut run = this_run.clone();
     if let Some(p) = processes {
         run.processes = p.to_vec();
+    }
+    run
+}
+
+/// The beams and processes of an LHE output's synthesised init ([`init_at`]).
+type Init = (Vec<crate::event::Beam>, Vec<Process>);
+
+/// The beams and processes of an LHE output's synthesised init at the first
+/// event selected (`event`; `this_run` its reader's, `processes` those taken
+/// there): the run written keeps them ([`begin_run`]), so that a chunk, whose
+/// first event written is not the single run's, writes the single run's init
+/// (HepMC3 has its cross sections in the events, HepMC2 without `C` lines
+/// none: the init was the chunk's own first event's). `None` for other
+/// outputs (whose run written stays the reader's) and for a run read from
+/// LHE (its init is its own).
+fn init_at(
+    format: Format,
+    this_run: &RunInfo,
+    processes: Option<&[Process]>,
+    event: &Event,
+) -> Option<Init> {
+    if format != Format::Lhe || this_run.lhe.is_some() {
+        return None;
+    }
+    io::lhe::writer::synthesised_init(&first_run(this_run, processes), event)
+}
+
+/// [`first_run`], with the init taken at the first event selected ([`init_at`]).
+fn begin_run(this_run: &RunInfo, processes: Option<&[Process]>, init: Option<&Init>) -> RunInfo {
+    let mut run = first_run(this_run, processes);
+    if let Some((beams, processes)) = init {
+        run.beams.clone_from(beams);
+        run.processes.clone_from(processes);
     }
     run
 }

@@ -617,14 +617,30 @@ fn chunks_hold_every_event_however_the_e_lines_are_written() {
 /// other): every chunk writes the run of the whole conversion (the one at the
 /// first event selected, not at the chunk's first), so the chunks converted to
 /// LHE have the <init> of the single run, and joined are byte-identical to it
-/// (their <init> cross sections differed and were combined).
+/// (their <init> cross sections differed and were combined). The same for
+/// HepMC3, whose cross sections are the events' (`GenCrossSection`): the
+/// synthesised <init> is the first event selected's (it was each chunk's
+/// own first event's).
 #[test]
 fn chunks_of_running_cross_sections_join_into_the_single_run() {
     let dir = tempfile::tempdir().unwrap();
     let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
-    let input = to("dijet.hepmc2");
-    std::fs::write(&input, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
-    for (format, skip) in [(Format::Lhe, 0), (Format::Lhe, 5), (Format::HepMC3, 5)] {
+    let hepmc2 = to("dijet.hepmc2");
+    std::fs::write(&hepmc2, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    let hepmc3 = to("dijet.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&hepmc2),
+        &hepmc3,
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    for (input, format, skip) in [
+        (&hepmc2, Format::Lhe, 0),
+        (&hepmc2, Format::Lhe, 5),
+        (&hepmc2, Format::HepMC3, 5),
+        (&hepmc3, Format::Lhe, 0),
+        (&hepmc3, Format::Lhe, 5),
+    ] {
         let ext = format.name();
         let opts = ConvertOptions {
             to: Some(format),
@@ -632,7 +648,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
             ..Default::default()
         };
         let whole = to(&format!("whole.{ext}"));
-        convert::convert(std::slice::from_ref(&input), &whole, &opts).unwrap();
+        convert::convert(std::slice::from_ref(input), &whole, &opts).unwrap();
         for n in [2u64, 3] {
             let parts: Vec<String> = (1..=n)
                 .map(|i| {
@@ -642,7 +658,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
                         threads: 1 + (i as usize % 2),
                         ..opts.clone()
                     };
-                    convert::convert(std::slice::from_ref(&input), &part, &chunk).unwrap();
+                    convert::convert(std::slice::from_ref(input), &part, &chunk).unwrap();
                     part
                 })
                 .collect();
@@ -654,7 +670,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
             convert::convert(&parts, &joined, &join).unwrap();
             assert!(
                 read(Path::new(&joined)) == read(Path::new(&whole)),
-                "{format}, --skip {skip}: {n} chunks joined differ from the single run"
+                "{input} to {format}, --skip {skip}: {n} chunks joined differ from the single run"
             );
         }
     }

@@ -23,8 +23,8 @@
 //! thread, after bounded memory (the bound, and a line of at most 64 MiB).
 
 use super::{
-    check_join_order, first_run, prepare_event, update_run, write_as_read, ConvertOptions,
-    ConvertSummary,
+    begin_run, check_join_order, first_run, init_at, prepare_event, update_run, write_as_read,
+    ConvertOptions, ConvertSummary,
 };
 use crate::error::{Error, Result};
 use crate::event::{Event, RunInfo};
@@ -140,6 +140,9 @@ struct Local {
 
 struct Pieces<'a> {
     inputs: &'a [String],
+    /// The output format (an LHE output's run keeps the init of the first
+    /// event written, see [`super::init_at`]).
+    format: Format,
     combined_xs: Option<(f64, f64)>,
     /// A join's processes, combined: the run written has them (see [`super::Join`]).
     combined_processes: Option<Vec<crate::event::Process>>,
@@ -260,6 +263,13 @@ impl Pieces<'_> {
             // what the sequential conversion does for every event (a no-op
             // when the names are those already known)
             let mut run = at.known.run.as_deref().cloned();
+            if run.is_none() {
+                // the first event written is the first selected (no chunk here)
+                let this_run = reader.run_info();
+                let processes = self.combined_processes.as_deref();
+                let init = init_at(self.format, this_run, processes, event);
+                run = Some(begin_run(this_run, processes, init.as_ref()));
+            }
             let path = &self.inputs[at.input];
             update_run(
                 &mut run,
@@ -435,6 +445,7 @@ pub(super) fn convert(
     let numbered = input_formats.iter().map(|&f| f == Format::Lhe).collect();
     let pieces = Pieces {
         inputs,
+        format,
         combined_xs: join.cross_section,
         combined_processes: join.processes,
         renumber: opts.renumber,

@@ -636,6 +636,26 @@ fn beam_of(run: &RunInfo, event: Option<&Event>, i: usize) -> Beam {
     beam
 }
 
+/// The beams and processes of the init synthesised for `run` (one without an
+/// LHE header) with `event` the first event written, as [`Writer`] writes
+/// them: a run given these writes the same init with any first event. A
+/// chunk's first event is not the single run's (HepMC3's cross section is
+/// the events' own, `GenCrossSection`): the conversion fills them in from the
+/// first event selected, so that every chunk writes the single run's init.
+/// `None` for a run read from LHE, whose init is its own.
+pub fn synthesised_init(run: &RunInfo, event: &Event) -> Option<(Vec<Beam>, Vec<Process>)> {
+    if run.lhe.is_some() {
+        return None;
+    }
+    let beams = (0..2).map(|i| beam_of(run, Some(event), i)).collect();
+    let processes = if run.processes.is_empty() {
+        vec![default_process(run, Some(event))]
+    } else {
+        run.processes.clone()
+    };
+    Some((beams, processes))
+}
+
 /// The process of a synthesised init: the event's cross section and process id.
 fn default_process(run: &RunInfo, event: Option<&Event>) -> Process {
     let cs = event.and_then(|e| e.cross_section.as_ref());
