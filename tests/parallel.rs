@@ -617,14 +617,30 @@ fn chunks_hold_every_event_however_the_e_lines_are_written() {
 /// other): every chunk writes the run of the whole conversion (the one at the
 /// first event selected, not at the chunk's first), so the chunks converted to
 /// LHE have the <init> of the single run, and joined are byte-identical to it
-/// (their <init> cross sections differed and were combined).
+/// (their <init> cross sections differed and were combined). The same for
+/// HepMC3, whose cross sections are the events' (`GenCrossSection`): the
+/// synthesised <init> is the first event selected's (it was each chunk's
+/// own first event's).
 #[test]
 fn chunks_of_running_cross_sections_join_into_the_single_run() {
     let dir = tempfile::tempdir().unwrap();
     let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
-    let input = to("dijet.hepmc2");
-    std::fs::write(&input, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
-    for (format, skip) in [(Format::Lhe, 0), (Format::Lhe, 5), (Format::HepMC3, 5)] {
+    let hepmc2 = to("dijet.hepmc2");
+    std::fs::write(&hepmc2, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    let hepmc3 = to("dijet.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&hepmc2),
+        &hepmc3,
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    for (input, format, skip) in [
+        (&hepmc2, Format::Lhe, 0),
+        (&hepmc2, Format::Lhe, 5),
+        (&hepmc2, Format::HepMC3, 5),
+        (&hepmc3, Format::Lhe, 0),
+        (&hepmc3, Format::Lhe, 5),
+    ] {
         let ext = format.name();
         let opts = ConvertOptions {
             to: Some(format),
@@ -632,7 +648,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
             ..Default::default()
         };
         let whole = to(&format!("whole.{ext}"));
-        convert::convert(std::slice::from_ref(&input), &whole, &opts).unwrap();
+        convert::convert(std::slice::from_ref(input), &whole, &opts).unwrap();
         for n in [2u64, 3] {
             let parts: Vec<String> = (1..=n)
                 .map(|i| {
@@ -642,7 +658,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
                         threads: 1 + (i as usize % 2),
                         ..opts.clone()
                     };
-                    convert::convert(std::slice::from_ref(&input), &part, &chunk).unwrap();
+                    convert::convert(std::slice::from_ref(input), &part, &chunk).unwrap();
                     part
                 })
                 .collect();
@@ -654,7 +670,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
             convert::convert(&parts, &joined, &join).unwrap();
             assert!(
                 read(Path::new(&joined)) == read(Path::new(&whole)),
-                "{format}, --skip {skip}: {n} chunks joined differ from the single run"
+                "{input} to {format}, --skip {skip}: {n} chunks joined differ from the single run"
             );
         }
     }
@@ -1101,6 +1117,67 @@ fn joins_refuse_chunks_out_of_order_or_twice_on_every_thread_count() {
 }
 
 /// Errors in pieces are those of the sequential run: message, line, event.
+/// An input whose own event numbers restart (two runs concatenated,
+/// numbered 1 .. 25 1 .. 25, as quirk-merge keeps them): its chunks, in
+/// order, start lower than the one before. The join is refused as chunks out
+/// of order would be (the check is not weakened), but the message names this
+/// case and `--any-order`, which joins them into the single run's bytes.
+#[test]
+fn chunks_of_an_input_whose_numbers_restart_are_joined_with_any_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let input = to("restarting.hepmc2");
+    let text = edited_hepmc2(|event, line| {
+        Some(match line.strip_prefix("E ") {
+            Some(rest) => {
+                let (_, tail) = rest.split_once(' ').unwrap();
+                format!("E {} {tail}", (event - 1) % 25 + 1)
+            }
+            None => line.to_string(),
+        })
+    });
+    std::fs::write(&input, text).unwrap();
+    let whole = to("whole.hepmc2");
+    convert::convert(
+        std::slice::from_ref(&input),
+        &whole,
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let parts: Vec<String> = (1..=2u64)
+        .map(|i| {
+            let part = to(&format!("chunk_{i}.hepmc2"));
+            let chunk = ConvertOptions {
+                chunk: Some((i, 2)),
+                ..Default::default()
+            };
+            convert::convert(std::slice::from_ref(&input), &part, &chunk).unwrap();
+            part
+        })
+        .collect();
+    let e = convert_in_pieces_of(
+        dir.path(),
+        &parts,
+        "hepmc2",
+        &ConvertOptions::default(),
+        &[2],
+        &[1, 700, 0],
+    )
+    .expect_err("joined");
+    assert!(
+        e.contains("event number 1 after event 25")
+            && e.contains("restart within the input they were made from (concatenated runs")
+            && e.contains("--any-order joins them"),
+        "{e}"
+    );
+    let any_order = ConvertOptions {
+        any_order: true,
+        ..Default::default()
+    };
+    convert_in_pieces_of(dir.path(), &parts, "hepmc2", &any_order, &[2], &[1, 700, 0]).unwrap();
+    assert!(read(&dir.path().join("one.hepmc2")) == read(Path::new(&whole)));
+}
+
 #[test]
 fn convert_in_pieces_fails_as_the_sequential_conversion() {
     let dir = tempfile::tempdir().unwrap();
