@@ -470,7 +470,7 @@ impl Event {
     /// it (`V -1 0 [1]`, implicit vertices) and its reader takes an explicit `@ 0 0 0 0` as
     /// unset. When the event declares cycles (a nonzero `cycles` attribute), HepMC3 does not
     /// look at the ancestors: the event's position. Numbers that must be a place (the merge's
-    /// production point, HepMC2's `V` line, which has no unset position) come from here.
+    /// production point and the jets tree's places) come from here.
     pub fn vertex_position(&self, v: VertexId) -> FourVector {
         let top = self.position.unwrap_or(FourVector::ZERO);
         let cycles = self.attributes.iter().any(|a| {

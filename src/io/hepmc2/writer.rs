@@ -31,7 +31,7 @@
 
 use super::BarcodeMap;
 use crate::error::{Error, Result};
-use crate::event::{position_unset, Event, LengthUnit, MomentumUnit, RunInfo, VertexId};
+use crate::event::{Event, LengthUnit, MomentumUnit, RunInfo, VertexId};
 use crate::io::float::{push_f64, push_int};
 use crate::io::text::{parse_f64, parse_i64, Fields};
 use crate::io::{out_err, EventBuffer, WriteOptions, DELPHES_MAX_LINE};
@@ -452,17 +452,8 @@ impl<W: Write> Writer<W> {
             lines.end(out);
         }
 
-        // V and P lines. HepMC2 has no unset position: a vertex without one is written where
-        // HepMC3 places it (its ancestors', the event's), as HepMC3's WriterAsciiHepMC2 does.
-        // (No position set anywhere: all are zero, and nothing need be looked up.)
-        let any_set = event.position.is_some_and(|p| !position_unset(&p))
-            || event.vertices.iter().any(|v| !position_unset(&v.position));
+        // V and P lines
         for (vi, v) in event.vertices.iter().enumerate() {
-            let position = if any_set && position_unset(&v.position) {
-                event.vertex_position(VertexId(vi as u32))
-            } else {
-                v.position
-            };
             let n_orphan = v
                 .incoming
                 .iter()
@@ -472,7 +463,7 @@ impl<W: Write> Writer<W> {
             push_int(out, vertex_bc(vi));
             out.push(b' ');
             push_int(out, v.status);
-            for x in [position.px, position.py, position.pz, position.e] {
+            for x in [v.position.px, v.position.py, v.position.pz, v.position.e] {
                 out.push(b' ');
                 push_f64(out, x, style);
             }
