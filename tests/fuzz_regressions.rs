@@ -126,6 +126,39 @@ fn lhe_tag_cut_off_by_the_init_tag_is_refused() {
     harness::lhe(&data);
 }
 
+/// `<rwgt</event>` (found by the fuzz smoke in CI, session 16): `<rwgt` is no tag there (a `<`
+/// follows it), so the reader kept it as a trailer line and the writer put it on a line of its
+/// own, where it read back as an unclosed `<rwgt>` tag. Such a line is now refused on the first
+/// read, as the second read refused it; other text before `</event>` is kept as before.
+#[test]
+fn lhe_tag_cut_off_by_the_event_close_is_refused() {
+    let data = fixture("lhe", "rwgt_tag_cut_off_by_event_close.lhe");
+    let read_all = |bytes: &[u8]| -> Result<usize, String> {
+        let mut r = lhe::Reader::new(bytes, "t").map_err(|e| e.to_string())?;
+        let mut e = Event::new();
+        let mut n = 0;
+        while r.read_event(&mut e).map_err(|e| e.to_string())? {
+            n += 1;
+        }
+        Ok(n)
+    };
+    let err = read_all(&data).expect_err("refused");
+    assert_eq!(
+        err,
+        "t:13 (event 1): a tag is cut off by </event> (expected `>` before it)"
+    );
+    let text = String::from_utf8(data.clone()).unwrap();
+    for cut in ["<weights</event>", "</event</event>", "  <event</event>"] {
+        let bad = text.replace("<rwgt</event>", cut);
+        assert!(read_all(bad.as_bytes()).is_err(), "{cut} is read");
+    }
+    for fine in ["<rwgt/></event>", "<rwgtx</event>", "text</event>"] {
+        let ok = text.replace("<rwgt</event>", fine);
+        assert_eq!(read_all(ok.as_bytes()), Ok(1), "{fine}");
+    }
+    harness::lhe(&data);
+}
+
 /// HepMC3 attributes repeated on one vertex (`A -5 weights`, twice) or particle: the reader
 /// understood the first copy and kept the second verbatim, the writer put verbatim attributes
 /// before the understood ones, so the two values swapped on every read and write. Now the last
@@ -238,4 +271,4 @@ fn target_fn(target: &str) -> fn(&[u8]) {
 }
 
 /// Number of minimised inputs in `fixtures/fuzz/` (update when adding one).
-const FIXTURES: usize = 9;
+const FIXTURES: usize = 10;

@@ -713,6 +713,17 @@ impl<R: BufRead> Reader<R> {
                             Some(k) if !k.trim_ascii().is_empty() => (k, true),
                             _ => (keep, false),
                         };
+                        // `<rwgt</event>`: what is kept would read back as an opening tag
+                        // (or as the end of the event) with nothing after it.
+                        let kept = keep.trim_ascii();
+                        if ends
+                            && [&b"rwgt"[..], b"weights", b"/event", b"event"]
+                                .iter()
+                                .any(|name| is_tag(kept, name))
+                        {
+                            return Err(lines
+                                .error("a tag is cut off by </event> (expected `>` before it)"));
+                        }
                         if is_tag(t, b"scales") {
                             parse_scales(t, &mut extra.scales);
                         }
