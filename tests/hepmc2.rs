@@ -709,3 +709,52 @@ fn speed_on_50_mb() {
         n as f64 / write_cpu,
     );
 }
+
+/// Text kept as text that is not UTF-8 (Latin-1): the version, weight names, the `H` line's
+/// fields (kept as written) is bad input, refused at its line with the byte and its column.
+/// The event model holds text as UTF-8, and the reader replaced such bytes by U+FFFD, so that
+/// the output differed from the input without a word. UTF-8 there is kept.
+#[test]
+fn text_that_is_not_utf8_is_refused_at_its_line() {
+    let event = "E 42 -1 -1.0 -1.0 -1.0 0 -2 2 10001 0 0 3 1.0 0.5 2.0\n\
+        N 3 \"nomin§l\" \"mu_R\\2\" \"w§\"\n\
+        U GEV MM\n\
+        H 5 10 12 50 3 4 20 21 22 7.5 0.3 0.§ 70.0\n\
+        V -1 0 0.0 0.0 0.0 0.0 1 1 0\n\
+        P 10001 2212 0.0 0.0 6500.0 6500.0 0.938 4 0.0 0.0 -1 0\n\
+        P 10002 23 0.0 0.0 10.0 91.7 91.1876 2 0.0 0.0 -2 0\n\
+        V -2 0 0.1 0.2 0.3 0.4 0 2 0\n\
+        P 10003 13 40.0 0.0 5.0 45.0 0.105 1 0.0 0.0 0 0\n\
+        P 10004 -13 -40.0 0.0 5.0 45.0 0.105 1 0.0 0.0 0 0\n";
+    let start = "HepMC::IO_GenEvent-START_EVENT_LISTING\n";
+    let end = "HepMC::IO_GenEvent-END_EVENT_LISTING\n";
+    let templates = [
+        format!("HepMC::Version 2.06.§9\n{start}{event}{end}"),
+        // a version line first met after an event (a stream without one in its header)
+        format!("{start}{event}{end}HepMC::Version 2.§\n"),
+    ];
+    for template in &templates {
+        for (text, line, column) in common::latin1_at_each_mark(template) {
+            let (events, err) = read_text(&text, "latin1.hepmc2");
+            let err = err.unwrap_or_else(|| panic!("line {line}: read {} events", events.len()));
+            assert!(matches!(err, Error::Parse { .. }), "{err}");
+            assert_eq!(err.exit_code(), 2);
+            let msg = err.to_string();
+            assert!(msg.starts_with(&format!("latin1.hepmc2:{line}")), "{msg}");
+            let want = format!("the line is not UTF-8 (byte 0xE9 at column {column})");
+            assert!(msg.contains(&want), "{msg}\nexpected {want}");
+        }
+        // UTF-8 in the same places: read, and written back
+        let text = template.replace('§', "é");
+        let events = read_ok(text.as_bytes(), "utf8.hepmc2");
+        let out = String::from_utf8(write_all(&events, WriteOptions::default()).unwrap()).unwrap();
+        assert!(
+            out.contains("\nN 3 \"nominél\" \"mu_R\\2\" \"wé\"\n"),
+            "{out}"
+        );
+        assert!(
+            out.contains("\nH 5 10 12 50 3 4 20 21 22 7.5 0.3 0.é 70.0\n"),
+            "{out}"
+        );
+    }
+}

@@ -666,3 +666,54 @@ fn a_repeated_attribute_takes_its_last_copy() {
     assert_eq!(e_line.split(' ').nth(4), Some("0.2"), "{e_line}");
     assert_eq!(lines_starting(&v2, "C "), ["C 2.0 0.2"]);
 }
+
+/// Text kept as text that is not UTF-8 (Latin-1): the version, weight names, a tool, run,
+/// event, particle and vertex attributes (names and values, also once unescaped) is bad
+/// input, refused at its line (for an event's attributes the `A` line, not the end of the
+/// event) with the byte and its column. The event model holds text as UTF-8, and the reader
+/// replaced such bytes by U+FFFD, so that HepMC3 output differed from its input without a
+/// word (HepMC3 keeps the bytes; the event model cannot). UTF-8 there is kept.
+#[test]
+fn text_that_is_not_utf8_is_refused_at_its_line() {
+    let template = "HepMC::Version 3.02.§6\nHepMC::Asciiv3-START_EVENT_LISTING\n\
+        W Weight\\|w§\nT Pythia§\\|8.3\\|text §\nA mode§ run §\n\
+        E 1 1 2\nU GEV MM\nW 1.0 2.0\nA 0 label caf§\nA 0 n§te x\nA 1 foo x\\§\nA -1 bar §\n\
+        P 1 0 2212 0 0 1 1 0 4\nV -1 0 [1]\nP 2 -1 22 0 0 1 1 0 1\n\
+        HepMC::Asciiv3-END_EVENT_LISTING\nHepMC::Version 3.§\n";
+    let cases = common::latin1_at_each_mark(template);
+    assert_eq!(cases.len(), 11);
+    for (text, line, column) in cases {
+        let (_, events, err) = read_all(&text, "latin1.hepmc3");
+        let err = err.unwrap_or_else(|| panic!("line {line}: read {} events", events.len()));
+        assert!(matches!(err, Error::Parse { .. }), "{err}");
+        assert_eq!(err.exit_code(), 2);
+        let msg = err.to_string();
+        assert!(msg.starts_with(&format!("latin1.hepmc3:{line}")), "{msg}");
+        let want = format!("the line is not UTF-8 (byte 0xE9 at column {column})");
+        assert!(msg.contains(&want), "{msg}\nexpected {want}");
+    }
+    // UTF-8 in the same places (also split by a backslash): read, and written back
+    let text = template.replace('§', "é");
+    let (run, events, err) = read_all(text.as_bytes(), "utf8.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    let out = String::from_utf8(write_all(&run, &events, WriteOptions::default())).unwrap();
+    assert_eq!(
+        lines_starting(out.as_bytes(), "A 0 label"),
+        ["A 0 label café"]
+    );
+    assert_eq!(lines_starting(out.as_bytes(), "A 1 foo"), ["A 1 foo xé"]);
+    assert_eq!(
+        lines_starting(out.as_bytes(), "W Weight"),
+        ["W Weight\\|wé"]
+    );
+    let split = text.replace("A 1 foo x\\é", "A 1 foo x@");
+    let at = split.find('@').unwrap();
+    let mut split = split.into_bytes();
+    split.splice(at..at + 1, [0xC3, b'\\', 0xA9]);
+    let (_, events, err) = read_all(&split, "split.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    assert!(events[0]
+        .attributes
+        .iter()
+        .any(|a| a.name == "foo" && a.value == "xé"));
+}

@@ -1545,3 +1545,39 @@ fn thread_cpu_seconds() -> Option<f64> {
     let ns: f64 = text.split_whitespace().next()?.parse().ok()?;
     Some(ns * 1e-9)
 }
+
+/// Text kept as text (the preamble, the root and init tags' attributes, the header, text
+/// before `<init>` on its line, the init block's text, an event tag's attributes, comments and
+/// tags among and after the particles, a `<wgt>` id met first in an event, the epilogue) that
+/// is not UTF-8 (Latin-1) is bad input, refused at its line with the byte and its column: the
+/// event model holds text as UTF-8, and the reader replaced such bytes by U+FFFD, so that LHE
+/// output differed from its input without a word (pylhe refuses such files too). UTF-8 text in
+/// the same places is kept.
+#[test]
+fn text_that_is_not_utf8_is_refused_at_its_line() {
+    let head = "§<LesHouchesEvents version=\"3.0\" note='§'>\n<header>\n# Author: Fran§ois\n</header>§<init note='§'>\n 2212 2212 6500 6500 0 0 0 0 3 1\n 1 0.1 1 1\n# init §\n</init>\n";
+    let event = "<event note='§'>\n# leading §\n 2 1 2 91 -1 -1\n 21 -1 0 0 501 502 0 0 100 100 0 0 9\n# between §\n 21 -1 0 0 502 501 0 0 -100 100 0 0 9\n#aMCatNLO §\n<scales pt_clust_1='1' §='2'>\n<rwgt>\n<wgt id='§'> 1 </wgt>\n</rwgt>\n</event>\n";
+    let templates = [
+        format!("{head}{event}</LesHouchesEvents> §\n§\n"),
+        // the epilogue begun on the </event> line
+        format!("{head}{}</LesHouchesEvents> §\n", event.trim_end()),
+    ];
+    for template in &templates {
+        let cases = common::latin1_at_each_mark(template);
+        assert_eq!(cases.len(), template.matches('§').count());
+        for (text, line, column) in cases {
+            let err = read_bytes(&text, "latin1.lhe").unwrap_err();
+            assert!(matches!(err, Error::Parse { .. }), "{err}");
+            assert_eq!(err.exit_code(), 2);
+            let msg = err.to_string();
+            assert!(msg.starts_with(&format!("latin1.lhe:{line}")), "{msg}");
+            let want = format!("the line is not UTF-8 (byte 0xE9 at column {column})");
+            assert!(msg.contains(&want), "{msg}\nexpected {want}");
+        }
+        // UTF-8 in the same places: read, and written back
+        let text = template.replace('§', "é");
+        let (run, events) = read_bytes(text.as_bytes(), "utf8.lhe").unwrap();
+        let out = String::from_utf8(write_lhe(&run, &events)).unwrap();
+        assert_eq!(out.matches('é').count(), text.matches('é').count(), "{out}");
+    }
+}

@@ -2029,3 +2029,91 @@ fn inputs_without_a_boundary_within_a_piece_fail_as_on_one_thread() {
         }
     }
 }
+
+/// `text` with each `§` the Latin-1 byte 0xE9 (`é`, not UTF-8).
+fn latin1(text: &str) -> Vec<u8> {
+    let mut out = Vec::new();
+    for (i, piece) in text.split('§').enumerate() {
+        if i > 0 {
+            out.push(0xE9);
+        }
+        out.extend_from_slice(piece.as_bytes());
+    }
+    out
+}
+
+/// Text kept as text that is not UTF-8 (a Latin-1 comment in LHE event 250, an attribute
+/// value in HepMC3 event 37, a weight name in HepMC2 event 37) fails with the same error,
+/// naming the same line and event, on one thread, in the pieces of `--threads` and in every
+/// `--chunk` that reaches it (it was replaced by U+FFFD without a word).
+#[test]
+fn text_that_is_not_utf8_fails_as_on_one_thread() {
+    let dir = tempfile::tempdir().unwrap();
+    let hepmc2 = edited_hepmc2(|e, line| {
+        Some(if e == 37 && line.starts_with("N ") {
+            "N 1 \"0§\"".to_string()
+        } else {
+            line.to_string()
+        })
+    });
+    let good2 = dir.path().join("good.hepmc2");
+    std::fs::write(&good2, edited_hepmc2(|_, l| Some(l.to_string()))).unwrap();
+    let good3 = dir.path().join("good.hepmc3");
+    convert::convert(
+        &[good2.to_str().unwrap().to_string()],
+        good3.to_str().unwrap(),
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let h3 = std::fs::read_to_string(&good3).unwrap();
+    let e37 = h3.match_indices("\nE ").nth(36).unwrap().0;
+    let a = e37 + h3[e37..].find("\nA ").unwrap() + 1;
+    let hepmc3 = format!("{}A 0 label caf§\n{}", &h3[..a], &h3[a..]);
+    let lhe = edited_lhe(|e, block| {
+        if e == 250 {
+            block.replace("</event>\n", "# caf§\n</event>\n")
+        } else {
+            block.to_string()
+        }
+    });
+    for (name, text, event) in [
+        ("latin1.lhe", lhe, 250),
+        ("latin1.hepmc3", hepmc3, 37),
+        ("latin1.hepmc2", hepmc2, 37),
+    ] {
+        let line = text[..text.find('§').unwrap()].matches('\n').count() + 1;
+        let path = dir.path().join(name);
+        std::fs::write(&path, latin1(&text)).unwrap();
+        let input = path.to_str().unwrap().to_string();
+        let opts = ConvertOptions {
+            to: Some(Format::HepMC3),
+            ..Default::default()
+        };
+        let e = convert_in_pieces(dir.path(), std::slice::from_ref(&input), "out", &opts)
+            .expect_err(name);
+        let want = format!("{input}:{line} (event {event}): ");
+        assert!(e.contains(&want), "{name}: {e}\nexpected {want}");
+        assert!(
+            e.contains("the line is not UTF-8 (byte 0xE9 at column "),
+            "{name}: {e}"
+        );
+        // every chunking: a chunk reaches the line and fails with the same error
+        for n in [1, 2, 3] {
+            let mut failed = 0;
+            for i in 1..=n {
+                let out = dir.path().join("chunk.hepmc3");
+                let chunk = ConvertOptions {
+                    chunk: Some((i, n)),
+                    ..opts.clone()
+                };
+                if let Err(err) =
+                    convert::convert(std::slice::from_ref(&input), out.to_str().unwrap(), &chunk)
+                {
+                    assert_eq!(err.to_string(), e, "{name} chunk {i}/{n}");
+                    failed += 1;
+                }
+            }
+            assert!(failed > 0, "{name}: no chunk of {n} reached line {line}");
+        }
+    }
+}

@@ -1381,7 +1381,7 @@ fn a_delphes_row_of_megabytes_is_an_error() {
 // Hostile inputs: bytes that are not UTF-8
 
 #[test]
-fn non_utf8_in_free_text_is_kept_lossily_and_in_numbers_is_an_error() {
+fn non_utf8_in_free_text_and_in_numbers_is_an_error() {
     let dir = tempdir();
     let replace = |text: &str, from: &str, to: &[u8]| -> Vec<u8> {
         let at = text.find(from).expect("marker");
@@ -1391,55 +1391,52 @@ fn non_utf8_in_free_text_is_kept_lossily_and_in_numbers_is_an_error() {
         out
     };
     // Free text: an LHE header and an event comment; HepMC2 weight names; HepMC3 tools,
-    // weight names and attributes. Each invalid byte becomes U+FFFD, the rest stays.
+    // weight names and attributes. The event model holds text as UTF-8, and these bytes were
+    // replaced by U+FFFD without a word: an error naming the line and the first bad byte.
     let base = lhe(&lhe_event("4", &LHE_PARTICLES))
         .replace("<init>", "<header>\nMARK\n</header>\n<init>")
         .replace("</event>", "COMMENT\n</event>");
-    let bytes = replace(&base, "MARK", b"r\xe9sum\xe9 \xff\xfe ok");
-    let at = memchr::memmem::find(&bytes, b"COMMENT").unwrap();
-    let mut bytes2 = bytes[..at].to_vec();
-    bytes2.extend_from_slice(b"# caf\xe9");
-    bytes2.extend_from_slice(&bytes[at + 7..]);
-    let (run, events) = read_ok(dir.path(), "latin1.lhe", &bytes2);
-    let header = &run.lhe.as_ref().unwrap().header;
-    assert!(
-        header.contains("r\u{fffd}sum\u{fffd} \u{fffd}\u{fffd} ok"),
-        "{header:?}"
-    );
-    assert_eq!(events[0].lhe.as_ref().unwrap().trailer, ["# caf\u{fffd}"]);
-
-    let h2 = replace(
-        &hepmc2(&H2_EVENT.replace("U GEV MM\n", "N 1 \"NAME\"\nU GEV MM\n")),
-        "NAME",
-        b"w\xff1",
-    );
-    let (run, _) = read_ok(dir.path(), "latin1.hepmc", &h2);
-    assert_eq!(run.weight_names, ["w\u{fffd}1"]);
-
     let h3 = format!(
         "{H3_HEAD}W NAME\nT TOOL\\|1.0\\|x\n{}{H3_FOOT}",
         H3_EVENT.replace("U GEV MM\n", "U GEV MM\nA 0 note VALUE\n")
     );
-    let h3 = replace(&h3, "NAME", b"w\xfe");
-    let h3 = replace(
-        &String::from_utf8_lossy(&h3).replace('\u{fffd}', "QQ"),
-        "TOOL",
-        b"Py\xffthia",
-    );
-    let h3 = replace(
-        &String::from_utf8_lossy(&h3).replace('\u{fffd}', "RR"),
-        "VALUE",
-        b"\xc3(",
-    );
-    let (run, events) = read_ok(dir.path(), "latin1.hepmc3", &h3);
-    assert_eq!(run.weight_names, ["wQQ"]);
-    assert_eq!(run.tools[0].name, "PyRRthia");
-    let note = events[0]
-        .attributes
-        .iter()
-        .find(|a| a.name == "note")
-        .unwrap();
-    assert_eq!(note.value, "\u{fffd}(");
+    let free: Vec<(&str, Vec<u8>)> = vec![
+        (
+            "header.lhe",
+            replace(&base, "MARK", b"r\xe9sum\xe9 \xff\xfe ok"),
+        ),
+        ("comment.lhe", replace(&base, "COMMENT", b"# caf\xe9")),
+        (
+            "name.hepmc",
+            replace(
+                &hepmc2(&H2_EVENT.replace("U GEV MM\n", "N 1 \"NAME\"\nU GEV MM\n")),
+                "NAME",
+                b"w\xff1",
+            ),
+        ),
+        ("name.hepmc3", replace(&h3, "NAME", b"w\xfe")),
+        ("tool.hepmc3", replace(&h3, "TOOL", b"Py\xffthia")),
+        ("value.hepmc3", replace(&h3, "VALUE", b"\xc3(")),
+    ];
+    for (name, bytes) in free {
+        let at = std::str::from_utf8(&bytes).unwrap_err().valid_up_to();
+        let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
+        let column = at
+            - bytes[..at]
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |n| n + 1)
+            + 1;
+        let e = read_error(dir.path(), name, &bytes);
+        let msg = e.to_string();
+        assert!(msg.contains(&format!("{name}:{line}")), "{name}: {msg}");
+        let says = format!(
+            "the line is not UTF-8 (byte 0x{:02X} at column {column})",
+            bytes[at]
+        );
+        assert!(msg.contains(&says), "{name}: {msg}\nexpected {says}");
+        assert_eq!(e.exit_code(), 2);
+    }
 
     // In numbers: an error naming the line (and quoting the field lossily).
     let mut p = LHE_PARTICLES.to_vec();

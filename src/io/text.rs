@@ -209,6 +209,12 @@ impl<R: BufRead> LineReader<R> {
         }
     }
 
+    /// The error for text of the current line that is kept as text but is not UTF-8
+    /// ([`not_utf8`]). Call it while that line is current, so that the error names it.
+    pub fn not_utf8(&self) -> Error {
+        self.error(not_utf8(self.current()))
+    }
+
     /// Make the next call to [`LineReader::next_line`] return the current line again.
     pub fn push_back(&mut self) {
         debug_assert!(!self.pushed_back);
@@ -596,6 +602,23 @@ impl<'a> LineFields<'a> {
     /// The underlying tokenizer.
     pub fn fields(&mut self) -> &mut Fields<'a> {
         &mut self.fields
+    }
+}
+
+/// The message for a line whose text is kept as text (headers, comments, attributes,
+/// names) but is not UTF-8, e.g. Latin-1. The event model holds text as UTF-8 strings, so
+/// such bytes could only be replaced (U+FFFD) and the output would differ from the input
+/// without a word: the input is refused instead. `line` is the whole line (columns count
+/// from its start, 1-based, in bytes); the first byte that is not UTF-8 is named.
+pub fn not_utf8(line: &[u8]) -> String {
+    match std::str::from_utf8(line) {
+        Err(e) => format!(
+            "the line is not UTF-8 (byte 0x{:02X} at column {}): expected UTF-8 text (convert the file first, e.g. `iconv -f latin1 -t utf-8`)",
+            line[e.valid_up_to()],
+            e.valid_up_to() + 1
+        ),
+        // text kept from more than this line (a tag over several lines)
+        Ok(_) => "the text is not UTF-8: expected UTF-8 text (convert the file first, e.g. `iconv -f latin1 -t utf-8`)".to_string(),
     }
 }
 

@@ -160,3 +160,34 @@ pub fn corpus_file(rel: &str) -> Option<PathBuf> {
 pub fn fixtures_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures"))
 }
+
+/// One text per `§` of `template`: that `§` is the Latin-1 byte 0xE9 (`é`, not UTF-8), the
+/// others `x`; with the 1-based line and column (in bytes) of the 0xE9.
+pub fn latin1_at_each_mark(template: &str) -> Vec<(Vec<u8>, u64, usize)> {
+    let marks = template.matches('§').count();
+    (0..marks)
+        .map(|k| {
+            let mut text = Vec::new();
+            let mut at = 0;
+            for (i, piece) in template.split('§').enumerate() {
+                if i > 0 {
+                    if i - 1 == k {
+                        at = text.len();
+                        text.push(0xE9);
+                    } else {
+                        text.push(b'x');
+                    }
+                }
+                text.extend_from_slice(piece.as_bytes());
+            }
+            let line = text[..at].iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+            let column = at
+                - text[..at]
+                    .iter()
+                    .rposition(|&b| b == b'\n')
+                    .map_or(0, |n| n + 1)
+                + 1;
+            (text, line, column)
+        })
+        .collect()
+}

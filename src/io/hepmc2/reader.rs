@@ -11,7 +11,7 @@ use super::BarcodeMap;
 use crate::error::{Error, Position, Result};
 use crate::event::{Event, LengthUnit, MomentumUnit, Particle, PdfInfo, Process, RunInfo, Vertex};
 use crate::event::{ParticleId, VertexId};
-use crate::io::text::{is_space, show, LineReader};
+use crate::io::text::{is_space, not_utf8, show, LineReader};
 use crate::kinematics::FourVector;
 use std::io::BufRead;
 
@@ -203,8 +203,10 @@ impl<R: BufRead> Reader<R> {
                 && (line.len() == VERSION.len() || is_space(line[VERSION.len()]))
             {
                 if !seen_version {
-                    self.run.format_version =
-                        String::from_utf8_lossy(trim(&line[VERSION.len()..])).into_owned();
+                    let Ok(version) = std::str::from_utf8(trim(&line[VERSION.len()..])) else {
+                        return Err(self.lines.not_utf8());
+                    };
+                    self.run.format_version = version.to_string();
                 }
                 seen_version = true;
             } else if line == START {
@@ -287,8 +289,10 @@ impl<R: BufRead> Reader<R> {
                 && (line.len() == VERSION.len() || is_space(line[VERSION.len()]))
             {
                 if self.run.format_version.is_empty() {
-                    self.run.format_version =
-                        String::from_utf8_lossy(trim(&line[VERSION.len()..])).into_owned();
+                    let Ok(version) = std::str::from_utf8(trim(&line[VERSION.len()..])) else {
+                        return Err(self.lines.not_utf8());
+                    };
+                    self.run.format_version = version.to_string();
                     // (part of the run written: later pieces must know it)
                     self.names_generation += 1;
                 }
@@ -438,14 +442,19 @@ impl<R: BufRead> Reader<R> {
                         b'H' => {
                             let mut raw = spare_hi.take().unwrap_or_default();
                             raw.clear();
+                            let mut result = Ok(());
                             for (i, tok) in c.rest_tokens().enumerate() {
                                 if i > 0 {
                                     raw.push(' ');
                                 }
-                                raw.push_str(&String::from_utf8_lossy(tok));
+                                // the fields are kept as text (HepMC3's GenHeavyIon)
+                                match std::str::from_utf8(tok) {
+                                    Ok(t) => raw.push_str(t),
+                                    Err(_) => result = Err(Fail::NotUtf8),
+                                }
                             }
                             event.heavy_ion = Some(raw);
-                            Ok(())
+                            result
                         }
                         _ => parse_f_line(&mut c).map(|pdf| event.pdf = Some(pdf)),
                     };
@@ -790,6 +799,8 @@ enum Fail {
     },
     Extra(usize),
     Message(String),
+    /// Text kept as text (a weight name, the `H` line's fields) that is not UTF-8.
+    NotUtf8,
 }
 
 fn fail<R: BufRead>(lines: &LineReader<R>, kind: &str, line: &[u8], f: Fail) -> Error {
@@ -815,6 +826,7 @@ fn fail<R: BufRead>(lines: &LineReader<R>, kind: &str, line: &[u8], f: Fail) -> 
             token(start)
         ),
         Fail::Message(m) => format!("{kind} line: {m}"),
+        Fail::NotUtf8 => format!("{kind} line: {}", not_utf8(lines.current())),
     };
     lines.error(message)
 }
@@ -1063,6 +1075,9 @@ fn parse_n_line(c: &mut Cursor<'_>, line: NamesLine<'_>) -> Result<bool, Fail> {
         };
         buf.clear();
         buf.extend_from_slice(&c.s[c.i..c.i + len]);
+        if std::str::from_utf8(buf).is_err() {
+            return Err(Fail::NotUtf8);
+        }
         c.i += len + 1;
         if !c.at_separator(c.i) {
             return Err(Fail::Message(

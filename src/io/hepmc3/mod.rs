@@ -55,7 +55,8 @@
 //!   `GenPdfInfo`, `random_states`; particle `flowN`, `theta`, `phi`,
 //!   `lhe_spin`, `lhe_lifetime`; vertex `weights`. Every other attribute, and
 //!   an understood one whose value does not parse, is kept verbatim
-//!   (unescaped) in [`crate::event::Event::attributes`]. An attribute given
+//!   (unescaped) in [`crate::event::Event::attributes`]; a name or value that
+//!   is not UTF-8 is refused at its `A` line (see [`unescape`]). An attribute given
 //!   several times for one object counts with its last copy, the earlier ones
 //!   are dropped: HepMC3's reader keeps one value per name and object, the
 //!   last read (for flows, one per index). `GenHeavyIon`
@@ -157,8 +158,6 @@ pub const START_OLD: &str = "HepMC::GenEvent-START_EVENT_LISTING";
 /// The end-of-listing marker.
 pub const END: &str = "HepMC::Asciiv3-END_EVENT_LISTING";
 
-/// Undo Asciiv3 escaping: `\|` is a newline, `\x` is `x` (so `\\` is `\`).
-/// Bytes that are not UTF-8 are replaced (U+FFFD).
 /// The `GenHeavyIon` value of a HepMC2 `H` line's fields: HepMC3's `v0` form with the
 /// values HepMC3's own HepMC2 reader gives the fields an `H` line lacks (centrality 0, the
 /// user estimate and spectator counts -1, no plane angles or eccentricities), so that
@@ -171,9 +170,13 @@ pub(crate) fn heavy_ion_attribute(fields: &str) -> String {
     }
 }
 
-pub fn unescape(raw: &[u8]) -> String {
+/// Undo Asciiv3 escaping: `\|` is a newline, `\x` is `x` (so `\\` is `\`); `None` when
+/// the text is not UTF-8. The readers refuse such text at its line: HepMC3 keeps the bytes,
+/// but the event model holds text as UTF-8, and replacing them (U+FFFD) would change the
+/// text without a word.
+pub fn unescape(raw: &[u8]) -> Option<String> {
     if memchr::memchr(b'\\', raw).is_none() {
-        return String::from_utf8_lossy(raw).into_owned();
+        return std::str::from_utf8(raw).ok().map(str::to_owned);
     }
     let mut out = Vec::with_capacity(raw.len());
     let mut bytes = raw.iter();
@@ -189,10 +192,7 @@ pub fn unescape(raw: &[u8]) -> String {
             None => out.push(b'\\'),
         }
     }
-    match String::from_utf8(out) {
-        Ok(s) => s,
-        Err(e) => String::from_utf8_lossy(e.as_bytes()).into_owned(),
-    }
+    String::from_utf8(out).ok()
 }
 
 /// Append `text` escaped for Asciiv3: `\` becomes `\\`, a newline `\|`.
@@ -521,15 +521,20 @@ mod tests {
             let mut out = Vec::new();
             escape_into(&mut out, s);
             assert_eq!(
-                unescape(&out),
-                s,
+                unescape(&out).as_deref(),
+                Some(s),
                 "escaped as {}",
                 String::from_utf8_lossy(&out)
             );
         }
-        assert_eq!(unescape(b"a\\|b\\|c"), "a\nb\nc");
-        assert_eq!(unescape(b"x\\y"), "xy");
-        assert_eq!(unescape(b"lone\\"), "lone\\");
+        assert_eq!(unescape(b"a\\|b\\|c").as_deref(), Some("a\nb\nc"));
+        assert_eq!(unescape(b"x\\y").as_deref(), Some("xy"));
+        assert_eq!(unescape(b"lone\\").as_deref(), Some("lone\\"));
+        // not UTF-8 (Latin-1), also once unescaped; a backslash between the bytes of a
+        // character leaves the character
+        assert_eq!(unescape(b"caf\xe9"), None);
+        assert_eq!(unescape(b"caf\\\xe9"), None);
+        assert_eq!(unescape(b"caf\xc3\\\xa9").as_deref(), Some("caf\u{e9}"));
     }
 
     const GOOD: &str = "HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\n\

@@ -269,7 +269,10 @@ impl<R: BufRead> Reader<R> {
                         .lines
                         .error(format!("second 'HepMC::Version' line, expected '{START}'")));
                 }
-                self.run.format_version = String::from_utf8_lossy(v.trim_ascii()).into_owned();
+                let Ok(version) = std::str::from_utf8(v.trim_ascii()) else {
+                    return Err(self.lines.not_utf8());
+                };
+                self.run.format_version = version.to_string();
                 version_seen = true;
                 continue;
             }
@@ -314,7 +317,9 @@ impl<R: BufRead> Reader<R> {
             let value = line.get(2..).unwrap_or_default();
             match kind {
                 Some(b'W') => {
-                    let names = unescape(value);
+                    let Some(names) = unescape(value) else {
+                        return Err(self.lines.not_utf8());
+                    };
                     self.run.weight_names = names.split('\n').map(str::to_string).collect();
                     if names.is_empty() {
                         self.run.weight_names.clear();
@@ -342,7 +347,9 @@ impl<R: BufRead> Reader<R> {
                     }
                 }
                 Some(b'T') => {
-                    let text = unescape(value);
+                    let Some(text) = unescape(value) else {
+                        return Err(self.lines.not_utf8());
+                    };
                     let mut parts = text.splitn(3, '\n');
                     self.run.tools.push(Tool {
                         name: parts.next().unwrap_or_default().to_string(),
@@ -357,9 +364,11 @@ impl<R: BufRead> Reader<R> {
                             .lines
                             .error("run attribute without a name: expected 'A name value'"));
                     }
-                    self.run
-                        .attributes
-                        .push((String::from_utf8_lossy(name).into_owned(), unescape(value)));
+                    let (Ok(name), Some(value)) = (std::str::from_utf8(name), unescape(value))
+                    else {
+                        return Err(self.lines.not_utf8());
+                    };
+                    self.run.attributes.push((name.to_string(), value));
                 }
             }
         }
@@ -492,7 +501,10 @@ impl<R: BufRead> Reader<R> {
         if line == END.as_bytes() {
             self.after_footer = true;
         } else if let Some(v) = line.strip_prefix(b"HepMC::Version") {
-            self.run.format_version = String::from_utf8_lossy(v.trim_ascii()).into_owned();
+            let Ok(version) = std::str::from_utf8(v.trim_ascii()) else {
+                return Err(self.lines.not_utf8());
+            };
+            self.run.format_version = version.to_string();
         } else if line == START.as_bytes() || line == START_OLD.as_bytes() {
             self.after_footer = false;
         } else {
@@ -852,6 +864,15 @@ impl<R: BufRead> Reader<R> {
             return Err(self
                 .lines
                 .error("attribute without a name: expected 'A id name value'"));
+        }
+        // Names and values are text (kept verbatim when not understood): refused here, at
+        // their line, when they are not UTF-8. (A value is UTF-8 when its raw text is, and
+        // may be when it is not: `\` can stand between the bytes of a character.)
+        if !f.rest().is_ascii()
+            && (std::str::from_utf8(name).is_err()
+                || (std::str::from_utf8(value).is_err() && unescape(value).is_none()))
+        {
+            return Err(self.lines.not_utf8());
         }
         let links = &mut self.links;
         let name_start = links.attr_text.len();
@@ -1323,7 +1344,8 @@ impl Links {
             // Understood values are numbers: no escapes to undo unless a backslash is present.
             let unescaped;
             let value: &[u8] = if memchr::memchr(b'\\', raw).is_some() {
-                unescaped = unescape(raw);
+                // (UTF-8: checked at the A line)
+                unescaped = unescape(raw).unwrap_or_default();
                 unescaped.as_bytes()
             } else {
                 raw
@@ -1350,8 +1372,9 @@ impl Links {
             if !understood {
                 event.attributes.push(Attribute {
                     target,
+                    // (UTF-8, both: checked at the A line)
                     name: String::from_utf8_lossy(&self.attr_text[a.name.clone()]).into_owned(),
-                    value: unescape(&self.attr_text[a.value.clone()]),
+                    value: unescape(&self.attr_text[a.value.clone()]).unwrap_or_default(),
                 });
             }
         }

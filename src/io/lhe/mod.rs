@@ -191,7 +191,9 @@ pub(crate) fn attribute<'a>(attrs: &'a [u8], name: &[u8]) -> Option<&'a [u8]> {
 }
 
 /// Attribute value as text with the five predefined XML entities decoded;
-/// anything else (including a lone `&`) is left as written.
+/// anything else (including a lone `&`) is left as written. The reader passes
+/// only UTF-8 (text that is not is refused at its line), so the lossy
+/// conversion here replaces nothing.
 pub(crate) fn unescape(raw: &[u8]) -> Cow<'_, str> {
     let text = String::from_utf8_lossy(raw);
     if !text.contains('&') {

@@ -106,7 +106,10 @@
 //! (`</event><event>`, `<!-- c --><event>`, one after `</init>` or in an event's free-format lines:
 //! valid XML, but the count of `--chunk` ([`count_events`]) and the splitter of `--threads` find
 //! events by their lines, and a count that missed one would lose it from the last chunk; so it is
-//! refused, by every path alike). Blank lines,
+//! refused, by every path alike), text kept verbatim (header, init text, comments, tags, tag
+//! attributes, a new `<wgt>` id, the epilogue) that is not UTF-8, e.g. Latin-1 (named by its
+//! first bad byte and column: the event model's text is UTF-8, and pylhe refuses such files
+//! too). Blank lines,
 //! comments (also opened or closed in the middle of a line, and after `</event>` on its line),
 //! text and unknown tags between events are skipped, and `</LesHouchesEvents>` ends the events
 //! there too; the end of input between events is accepted without `</LesHouchesEvents>`
@@ -120,7 +123,7 @@ use crate::event::{
     Beam, CrossSection, Event, LheEventExtra, LheRunExtra, Particle, ParticleId, PdfInfo, Process,
     RunInfo, Tool, Vertex, VertexId,
 };
-use crate::io::text::{parse_i64, show, LineReader};
+use crate::io::text::{not_utf8, parse_i64, show, LineReader};
 use crate::kinematics::FourVector;
 use memchr::memmem;
 use smallvec::SmallVec;
@@ -330,7 +333,7 @@ impl<R: BufRead> Reader<R> {
             }),
         };
         let Reader { lines, run, state } = &mut reader;
-        if let Err(message) = after_close(state, run, &after_init) {
+        if let Err(message) = after_close(state, run, &after_init, lines.current()) {
             return Err(lines.error(message));
         }
         Ok(reader)
@@ -466,7 +469,9 @@ impl<R: BufRead> Reader<R> {
                             .lines
                             .error("the <event> tag is not closed on its line"));
                     };
-                    push_lossy(&mut extra.tag_attributes, attrs);
+                    if push_text(&mut extra.tag_attributes, attrs).is_err() {
+                        return Err(self.lines.not_utf8());
+                    }
                     self.state.rest.clear();
                     self.state.rest.extend_from_slice(t[end..].trim_ascii());
                     return Ok(true);
@@ -476,7 +481,9 @@ impl<R: BufRead> Reader<R> {
                     return Err(self.lines.error(message));
                 }
                 Between::End(at) => {
-                    let epilogue = epilogue_start(&t[at..]);
+                    let Ok(epilogue) = epilogue_start(&t[at..]) else {
+                        return Err(self.lines.not_utf8());
+                    };
                     self.read_epilogue(epilogue)?;
                     return Ok(false);
                 }
@@ -520,7 +527,10 @@ impl<R: BufRead> Reader<R> {
                     "a second <LesHouchesEvents> document follows the first: concatenated LHE files are not read; convert them one by one",
                 ));
             }
-            push_lossy(epilogue, line);
+            if push_text(epilogue, line).is_err() {
+                self.state.done = true;
+                return Err(self.lines.not_utf8());
+            }
             epilogue.push('\n');
             if epilogue.len() > MAX_EPILOGUE {
                 self.state.done = true;
@@ -569,7 +579,9 @@ impl<R: BufRead> Reader<R> {
                     let message = misplaced_event(&t[..at]);
                     return Err(lines.error(message));
                 }
-                let s = pooled(&mut state.pool, line);
+                let Ok(s) = pooled(&mut state.pool, line) else {
+                    return Err(lines.not_utf8());
+                };
                 extra.leading.push(s);
                 continue;
             }
@@ -604,7 +616,9 @@ impl<R: BufRead> Reader<R> {
                     let message = misplaced_event(&t[..at]);
                     return Err(lines.error(message));
                 }
-                let s = pooled(&mut state.pool, line);
+                let Ok(s) = pooled(&mut state.pool, line) else {
+                    return Err(lines.not_utf8());
+                };
                 extra.leading.push(s);
                 continue;
             }
@@ -658,10 +672,10 @@ impl<R: BufRead> Reader<R> {
             loop {
                 let t = text.trim_ascii_start();
                 let step = match block {
-                    Block::Rwgt => state.rwgt_items(t, run, event, extra),
+                    Block::Rwgt => state.rwgt_items(t, line, run, event, extra),
                     Block::Weights => state.weights_items(t),
                     Block::None if is_tag(t, b"/event") => {
-                        if let Err(message) = after_close(state, run, t) {
+                        if let Err(message) = after_close(state, run, t, line) {
                             return Err(lines.error(message));
                         }
                         closed = true;
@@ -724,6 +738,10 @@ impl<R: BufRead> Reader<R> {
                             return Err(lines
                                 .error("a tag is cut off by </event> (expected `>` before it)"));
                         }
+                        // (checked first: the text below is parsed from it)
+                        let Ok(s) = pooled(&mut state.pool, keep) else {
+                            return Err(lines.not_utf8());
+                        };
                         if is_tag(t, b"scales") {
                             parse_scales(t, &mut extra.scales);
                         }
@@ -734,7 +752,6 @@ impl<R: BufRead> Reader<R> {
                             pdf_seen = true;
                             event.pdf = parse_pdf_line(fields, &run.beams);
                         }
-                        let s = pooled(&mut state.pool, keep);
                         extra.trailer.push(s);
                         closed = ends;
                         break;
@@ -802,8 +819,14 @@ fn content_error<R: BufRead>(lines: &mut LineReader<R>, message: String) -> Erro
 /// Go on after the `</init>` or `</event>` tag `t` starts with, on the rest of its line: an
 /// `<event>` tag there is an error (it must begin its line: the count of `--chunk` finds events
 /// by their lines), a comment opened there goes on, `</LesHouchesEvents>` starts the epilogue (read by
-/// the next [`Reader::read_event`]).
-fn after_close(state: &mut State, run: &mut RunInfo, t: &[u8]) -> std::result::Result<(), String> {
+/// the next [`Reader::read_event`]). `line` is the whole line, for the message when the text
+/// kept there is not UTF-8.
+fn after_close(
+    state: &mut State,
+    run: &mut RunInfo,
+    t: &[u8],
+    line: &[u8],
+) -> std::result::Result<(), String> {
     let Some(from) = tag_end(t).map(|e| e + 1) else {
         return Ok(());
     };
@@ -815,9 +838,10 @@ fn after_close(state: &mut State, run: &mut RunInfo, t: &[u8]) -> std::result::R
         Between::Nothing | Between::Event(_) => Ok(()),
         Between::Misplaced(at) => Err(misplaced_event(&t[..from + at])),
         Between::End(at) => {
+            let epilogue = epilogue_start(&rest[at..]).map_err(|_| not_utf8(line))?;
             state.in_epilogue = true;
             if let Some(lhe) = run.lhe.as_mut() {
-                lhe.epilogue.push_str(&epilogue_start(&rest[at..]));
+                lhe.epilogue.push_str(&epilogue);
             }
             Ok(())
         }
@@ -882,15 +906,16 @@ fn misplaced_event(before: &[u8]) -> String {
     )
 }
 
-/// The start of the epilogue from `t`, which starts with `</LesHouchesEvents>`: the text after the tag.
-fn epilogue_start(t: &[u8]) -> String {
+/// The start of the epilogue from `t`, which starts with `</LesHouchesEvents>`: the text after
+/// the tag (an error when it is not UTF-8).
+fn epilogue_start(t: &[u8]) -> std::result::Result<String, std::str::Utf8Error> {
     let rest = tag_end(t).map_or(&[][..], |e| t[e + 1..].trim_ascii_end());
     let mut epilogue = String::new();
     if !rest.trim_ascii().is_empty() {
-        push_lossy(&mut epilogue, rest);
+        push_text(&mut epilogue, rest)?;
         epilogue.push('\n');
     }
-    epilogue
+    Ok(epilogue)
 }
 
 /// Which multi-line weight block the trailer is inside.
@@ -903,10 +928,12 @@ enum Block {
 
 impl State {
     /// Parse `<wgt id=..>value</wgt>` items of `s` until `</rwgt>`; the offset after
-    /// `</rwgt>` when the block closes in `s`. (The hot path of MadGraph files: no allocation.)
+    /// `</rwgt>` when the block closes in `s`, a part of the line `line` (for the message of an
+    /// id that is not UTF-8). (The hot path of MadGraph files: no allocation.)
     fn rwgt_items(
         &mut self,
         s: &[u8],
+        line: &[u8],
         run: &mut RunInfo,
         event: &mut Event,
         extra: &mut LheEventExtra,
@@ -929,7 +956,9 @@ impl State {
             }
             // The usual form, `<wgt id='ID'> VALUE </wgt>`, in one pass.
             if let Some((id, value, used)) = simple_wgt(r) {
-                let slot = self.slot_for_id(id, run, &mut event.weights);
+                let slot = self
+                    .slot_for_id(id, run, &mut event.weights)
+                    .ok_or_else(|| not_utf8(line))?;
                 self.mark_given(slot, id)?;
                 if let Some(w) = event.weights.get_mut(slot) {
                     *w = value;
@@ -961,7 +990,9 @@ impl State {
                     show(value_text)
                 )
             })?;
-            let slot = self.slot_for_id(id, run, &mut event.weights);
+            let slot = self
+                .slot_for_id(id, run, &mut event.weights)
+                .ok_or_else(|| not_utf8(line))?;
             self.mark_given(slot, id)?;
             if let Some(w) = event.weights.get_mut(slot) {
                 *w = value;
@@ -975,15 +1006,22 @@ impl State {
         }
     }
 
-    /// The weight slot of `id`, appending a new name when it is new.
-    fn slot_for_id(&mut self, id: &[u8], run: &mut RunInfo, weights: &mut Vec<f64>) -> usize {
+    /// The weight slot of `id`, appending a new name when it is new; `None` when `id` is not
+    /// UTF-8 (a weight name is text: it would be kept altered).
+    fn slot_for_id(
+        &mut self,
+        id: &[u8],
+        run: &mut RunInfo,
+        weights: &mut Vec<f64>,
+    ) -> Option<usize> {
         let guess = self.next_guess;
         if let Some(name) = run.weight_names.get(guess) {
             if short_eq(name.as_bytes(), id) {
                 self.next_guess = guess + 1;
-                return guess;
+                return Some(guess);
             }
         }
+        std::str::from_utf8(id).ok()?;
         let key = unescape(id);
         let slot = match self.weight_slots.get(&*key) {
             Some(&s) => s as usize,
@@ -998,7 +1036,7 @@ impl State {
             weights.resize(run.weight_names.len(), f64::NAN);
         }
         self.next_guess = slot + 1;
-        slot
+        Some(slot)
     }
 
     /// Note that this event's `<rwgt>` gives weight `slot` (of id `id`) its value: an error
@@ -1291,19 +1329,25 @@ fn recycle(extra: &mut LheEventExtra, pool: &mut Vec<String>) {
     extra.single_mother_zero = false;
 }
 
-/// A string holding `bytes` (lossy UTF-8), reusing one of `pool`.
-fn pooled(pool: &mut Vec<String>, bytes: &[u8]) -> String {
+/// A string holding `bytes`, reusing one of `pool`; an error when they are not UTF-8 (see
+/// [`push_text`]).
+fn pooled(
+    pool: &mut Vec<String>,
+    bytes: &[u8],
+) -> std::result::Result<String, std::str::Utf8Error> {
+    let text = std::str::from_utf8(bytes)?;
     let mut s = pool.pop().unwrap_or_default();
     s.clear();
-    push_lossy(&mut s, bytes);
-    s
+    s.push_str(text);
+    Ok(s)
 }
 
-fn push_lossy(out: &mut String, bytes: &[u8]) {
-    match std::str::from_utf8(bytes) {
-        Ok(s) => out.push_str(s),
-        Err(_) => out.push_str(&String::from_utf8_lossy(bytes)),
-    }
+/// Append `bytes`, text kept verbatim, to `out`; an error (nothing appended) when they are not
+/// UTF-8: the caller refuses the line ([`LineReader::not_utf8`]), as replacing the bytes would
+/// change the text without a word (and pylhe's XML parser refuses such files too).
+fn push_text(out: &mut String, bytes: &[u8]) -> std::result::Result<(), std::str::Utf8Error> {
+    out.push_str(std::str::from_utf8(bytes)?);
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------
@@ -1388,17 +1432,25 @@ fn read_header<R: BufRead>(
         let Some(line) = lines.next_line()? else {
             return Err(lines.truncated("expected the <LesHouchesEvents> tag"));
         };
-        if let Some(pos) = memmem::find(line, b"<LesHouchesEvents") {
-            push_lossy(&mut extra.preamble, &line[..pos]);
-            break line[pos..].to_vec();
+        let kept = match memmem::find(line, b"<LesHouchesEvents") {
+            Some(pos) => &line[..pos],
+            None => line,
+        };
+        if push_text(&mut extra.preamble, kept).is_err() {
+            return Err(lines.not_utf8());
         }
-        push_lossy(&mut extra.preamble, line);
+        if kept.len() < line.len() {
+            break line[kept.len()..].to_vec();
+        }
         extra.preamble.push('\n');
     };
     // The root tag may span lines.
     let after = loop {
         if let Some((attrs, end)) = tag_attributes(&root, b"LesHouchesEvents".len()) {
-            push_lossy(&mut extra.root_attributes, attrs);
+            if push_text(&mut extra.root_attributes, attrs).is_err() {
+                // (the current line is the tag's last: the bytes may be on an earlier one)
+                return Err(lines.not_utf8());
+            }
             if let Some(v) = attribute(attrs, b"version") {
                 run.format_version = unescape(v).into_owned();
             }
@@ -1457,7 +1509,9 @@ fn read_header<R: BufRead>(
                 if let Some(message) = event_before_init(t) {
                     return Err(lines.error(message));
                 }
-                push_lossy(&mut extra.header, prefix);
+                if push_text(&mut extra.header, prefix).is_err() {
+                    return Err(lines.not_utf8());
+                }
                 extra.header.push('\n');
             }
             return Ok((line[k..].to_vec(), header_line));
@@ -1467,7 +1521,9 @@ fn read_header<R: BufRead>(
                 return Err(lines.error(message));
             }
         }
-        push_lossy(&mut extra.header, line);
+        if push_text(&mut extra.header, line).is_err() {
+            return Err(lines.not_utf8());
+        }
         extra.header.push('\n');
     }
 }
@@ -1492,7 +1548,9 @@ fn read_init<R: BufRead>(
     let Some((attrs, end)) = tag_attributes(init_line, 4) else {
         return Err(lines.error("the <init> tag is not closed on its line"));
     };
-    push_lossy(&mut extra.init_attributes, attrs);
+    if push_text(&mut extra.init_attributes, attrs).is_err() {
+        return Err(lines.not_utf8());
+    }
     let mut nprup: Option<usize> = None;
     // Until the first line after the NPRUP process lines that is not blank: a process
     // line there is one more than NPRUP (what follows them never parses as one).
@@ -1556,7 +1614,9 @@ fn read_init<R: BufRead>(
                         content
                     };
                     let mut s = String::new();
-                    push_lossy(&mut s, kept);
+                    if push_text(&mut s, kept).is_err() {
+                        return Err(lines.not_utf8());
+                    }
                     extra.init_trailer.push(s);
                     trailer_lines.push(lines.line_number());
                 }
