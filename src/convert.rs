@@ -85,6 +85,26 @@ pub fn select_range_counted(
     Ok((skip + a, Some(b - a)))
 }
 
+/// [`select_range`], and where the reading stops: once that many events are written (merged),
+/// or at the end of the inputs for `None`. Every chunk but the last stops after its last event;
+/// the last reads on as the whole run does (to the end of the inputs, or to where `-n` ends
+/// the whole selection), so that what only the end of the inputs holds (an LHE epilogue, an
+/// error there) is read as by the single run, and chunks joined are the single run.
+pub(crate) fn select_reading(
+    inputs: &[String],
+    skip: u64,
+    max: Option<u64>,
+    chunk: Option<(u64, u64)>,
+) -> Result<(u64, Option<u64>, Option<u64>)> {
+    let (first, count) = select_range(inputs, skip, max, chunk)?;
+    let stop = match chunk {
+        // the chunk starts `first - skip` events into the selection
+        Some((i, n)) if i == n => max.map(|m| m.saturating_sub(first - skip)),
+        _ => count,
+    };
+    Ok((first, count, stop))
+}
+
 /// Counts of a conversion, printed by the binary.
 ///
 /// Every event read is either before the selection (`skipped`) or written:
@@ -183,7 +203,7 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
         return convert_parallel(inputs, output, opts);
     }
     let format = output_format(output, opts.to, "--to")?;
-    let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
+    let (skip, _, stop) = select_reading(inputs, opts.skip, opts.max_events, opts.chunk)?;
     let mut summary = ConvertSummary::default();
     let mut event = Event::new();
     let mut writer: Option<AnyWriter> = None;
@@ -200,14 +220,12 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
         let mut reader = join.open(path)?;
         summary.inputs += 1;
         loop {
-            if max_events.is_some_and(|n| summary.written >= n) {
-                if run.is_none() {
-                    run = Some(begin_run(
-                        reader.run_info(),
-                        processes.as_deref(),
-                        init.as_ref(),
-                    ));
-                }
+            if stop.is_some_and(|n| summary.written >= n) {
+                let r = run.get_or_insert_with(|| {
+                    begin_run(reader.run_info(), processes.as_deref(), init.as_ref())
+                });
+                // the end of the input is not read: no epilogue
+                r.take_epilogue_of(None);
                 summary.stopped_early = true;
                 break 'inputs;
             }
@@ -263,12 +281,16 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             }
             summary.written += 1;
         }
-        if run.is_none() {
-            run = Some(begin_run(
-                reader.run_info(),
-                processes.as_deref(),
-                init.as_ref(),
-            ));
+        // at the input's end: the LHE epilogue written is that of the last input
+        match run.as_mut() {
+            Some(r) => r.take_epilogue_of(Some(reader.run_info())),
+            None => {
+                run = Some(begin_run(
+                    reader.run_info(),
+                    processes.as_deref(),
+                    init.as_ref(),
+                ))
+            }
         }
     }
     let run = run.unwrap_or_default();
@@ -366,7 +388,7 @@ fn convert_parallel(
     use crate::pipeline::ordered;
     use std::sync::{Arc, Mutex};
     let format = output_format(output, opts.to, "--to")?;
-    let (skip, max_events) = select_range(inputs, opts.skip, opts.max_events, opts.chunk)?;
+    let (skip, max_events, stop) = select_reading(inputs, opts.skip, opts.max_events, opts.chunk)?;
     let in_pieces = max_events
         .is_none()
         .then(|| pieces::applicable(inputs))
@@ -402,7 +424,7 @@ fn convert_parallel(
     };
     let source = |mut event: Event| -> Result<Option<ordered::Item>> {
         loop {
-            if max_events.is_some_and(|n| summary.written >= n) {
+            if stop.is_some_and(|n| summary.written >= n) {
                 if run.is_none() {
                     if let Some(r) = reader.as_ref() {
                         run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
@@ -410,6 +432,10 @@ fn convert_parallel(
                         let r = join.open(path)?;
                         run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
                     }
+                }
+                // the end of the input is not read: no epilogue (as on one thread)
+                if let Some(r) = run.as_mut() {
+                    r.take_epilogue_of(None);
                 }
                 if let Ok(mut g) = end_run.lock() {
                     *g = Some(Arc::new(run.clone().unwrap_or_default()));
@@ -429,8 +455,11 @@ fn convert_parallel(
             }
             let Some(r) = reader.as_mut() else { continue };
             if !r.read_event(&mut event)? {
-                if run.is_none() {
-                    run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
+                match run.as_mut() {
+                    Some(x) => x.take_epilogue_of(Some(r.run_info())),
+                    None => {
+                        run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()))
+                    }
                 }
                 reader = None;
                 input_index += 1;

@@ -721,6 +721,24 @@ impl RunInfo {
         let err2: f64 = self.processes.iter().map(|p| p.error * p.error).sum();
         Some((xs, err2.sqrt()))
     }
+
+    /// Give an LHE run written the epilogue (the text after `</LesHouchesEvents>`) of `end`,
+    /// the run of the last input read to its end, or none (`None`: the reading stopped before
+    /// the end, or the last input is not LHE). The run written is taken at the first event,
+    /// before the epilogue is read, so its own is empty or another input's. As the first
+    /// input's header is written because its events come first, the last input's epilogue is
+    /// written only when its events end the output: a chunk other than the last writes none,
+    /// the last the whole run's, and so chunks joined are the single run.
+    pub fn take_epilogue_of(&mut self, end: Option<&RunInfo>) {
+        if let Some(to) = self.lhe.as_deref_mut() {
+            let from = end
+                .and_then(|r| r.lhe.as_deref())
+                .map_or("", |l| l.epilogue.as_str());
+            if to.epilogue != from {
+                from.clone_into(&mut to.epilogue);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

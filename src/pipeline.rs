@@ -296,6 +296,8 @@ fn event_context(job: &MergeJob, index: u64, number: i64) -> String {
 /// reader and the jets source, set up in this order.
 struct Start {
     skip: u64,
+    /// Where the reading stops ([`crate::convert::select_reading`]: the last chunk's is the
+    /// whole run's).
     max_events: Option<u64>,
     merger: Merger,
     reader: AnyReader,
@@ -312,7 +314,8 @@ fn merger_config(job: &MergeJob) -> crate::merge::MergeConfig {
 }
 
 fn start(job: &MergeJob) -> Result<Start> {
-    let (skip, max_events) = crate::convert::select_range(
+    // (a last chunk reads on as the whole run does: select_reading)
+    let (skip, _, max_events) = crate::convert::select_reading(
         std::slice::from_ref(&job.production),
         job.skip,
         job.max_events,
@@ -353,11 +356,13 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     let mut index: u64 = 0;
     let mut announced = false;
     let mut run = RunInfo::default();
+    let mut ended = false;
     loop {
         if max_events.is_some_and(|n| stats.events_out + stats.n_skipped >= n) {
             break;
         }
         if !reader.read_event(&mut prod)? {
+            ended = true;
             stats.production_events = Some(index);
             break;
         }
@@ -405,6 +410,9 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     if writer.is_none() {
         run = reader.run_info().clone();
     }
+    // the production's LHE epilogue, read after its last event, when it was read to its end
+    // (a chunk but the last: not; see RunInfo::take_epilogue_of)
+    run.take_epilogue_of(ended.then(|| reader.run_info()));
     let w = match writer {
         Some(w) => w,
         None => AnyWriter::new(Output::create(&job.output, false)?, job.format, job.write)?,
@@ -482,8 +490,13 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
             };
             if at_end {
                 progress.finish();
+                let mut end = reader.run_info().clone();
+                // the epilogue only when read to the end (as in run_sequential)
+                if production_events.is_none() {
+                    end.take_epilogue_of(None);
+                }
                 if let Ok(mut g) = end_run.lock() {
-                    *g = Some(std::sync::Arc::new(reader.run_info().clone()));
+                    *g = Some(std::sync::Arc::new(end));
                 }
                 return Ok(None);
             }
@@ -1445,10 +1458,13 @@ pub(crate) mod ordered {
                 )));
             }
             // the run of the last item written when items came last, else what the
-            // chunks and the input's end left
-            let run = last_run
-                .or_else(|| end_run.lock().ok().and_then(|g| g.clone()))
-                .unwrap_or_default();
+            // chunks and the input's end left; the LHE epilogue is what the input's end left
+            // (it is read after the last event)
+            let end = end_run.lock().ok().and_then(|g| g.clone());
+            let mut run = last_run.or_else(|| end.clone()).unwrap_or_default();
+            if let Some(end) = end.filter(|e| !Arc::ptr_eq(e, &run)) {
+                Arc::make_mut(&mut run).take_epilogue_of(Some(&end));
+            }
             let w = match c.writer.take() {
                 Some(w) => w,
                 None => AnyWriter::new(

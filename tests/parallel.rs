@@ -1047,6 +1047,189 @@ fn joins_write_the_run_of_one_thread() {
     assert_eq!(init(&joined), init(&alone));
 }
 
+/// The text after `</LesHouchesEvents>` (POWHEG's random-number state) is written back by
+/// LHE output, which takes the run at the first event, before the epilogue is read (it was
+/// always dropped): on one thread, in pieces (also an epilogue cut into pieces, with lines
+/// the splitter takes for events), from gzip, on the reading thread (`-n`), in chunks
+/// joined, in a merge. It is the last input's when the output ends with that input's end:
+/// none where the reading stops before it (a chunk but the last, `-n`), so that chunks
+/// joined are the single run, also when `-n` is beyond the events.
+#[test]
+fn lhe_epilogue_is_written_back_on_every_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let epilogue = |x: &str| format!(" #Random number generator exit values: {x}\n#second line\n");
+    let lhe = edited_lhe(|_, b| b.to_string());
+    let a = write("a.lhe", &format!("{lhe}{}", epilogue("1 180398 0")));
+    let b = write("b.lhe", &format!("{lhe}{}", epilogue("2 7 0")));
+    let none = write("none.lhe", &lhe);
+    // text after the end that holds event blocks: pieces are cut inside the epilogue
+    let blocks = lhe.split_once("<event>").unwrap().1;
+    let long_end = format!("{}{blocks}", epilogue("9 9 9"));
+    let long = write("long.lhe", &format!("{lhe}{long_end}"));
+    let gz = to("a.lhe.gz");
+    {
+        use std::io::Write;
+        let mut enc = flate2::write::GzEncoder::new(
+            std::fs::File::create(&gz).unwrap(),
+            flate2::Compression::fast(),
+        );
+        enc.write_all(&read(Path::new(&a))).unwrap();
+        enc.finish().unwrap();
+    }
+    let lhe_opts = ConvertOptions {
+        to: Some(Format::Lhe),
+        ..Default::default()
+    };
+    // what follows the output's own </LesHouchesEvents> (the first: no event holds one)
+    let tail = |path: &str| {
+        let text = read_string(path);
+        let at = text.find("</LesHouchesEvents>\n").unwrap();
+        text[at + "</LesHouchesEvents>\n".len()..].to_string()
+    };
+    let convert = |inputs: &[String], out: &str, opts: &ConvertOptions| {
+        convert::convert(inputs, out, opts).unwrap_or_else(|e| panic!("{inputs:?}: {e}"))
+    };
+    for (inputs, end) in [
+        (vec![a.clone()], epilogue("1 180398 0")),
+        (vec![gz.clone()], epilogue("1 180398 0")),
+        (vec![long.clone()], long_end.clone()),
+        (vec![a.clone(), b.clone()], epilogue("2 7 0")),
+        (vec![b.clone(), long.clone()], long_end.clone()),
+        // the last input's: none
+        (vec![a.clone(), none.clone()], String::new()),
+    ] {
+        let name = format!("{inputs:?}");
+        for skip in [0, 299, 10_000] {
+            let opts = ConvertOptions {
+                skip,
+                ..lhe_opts.clone()
+            };
+            convert_in_pieces_of(dir.path(), &inputs, "out", &opts, &[2, 3], &[1, 700, 0])
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let got = tail(&to("one.out"));
+            assert!(
+                got == end,
+                "{name}, --skip {skip}: {}",
+                &got[..got.len().min(200)]
+            );
+        }
+        // on the reading thread: -n beyond the events reads to the end
+        for threads in [1, 2] {
+            let opts = ConvertOptions {
+                threads,
+                max_events: Some(10_000),
+                ..lhe_opts.clone()
+            };
+            convert(&inputs, &to("n.lhe"), &opts);
+            assert!(tail(&to("n.lhe")) == end, "{name}, -n on {threads} threads");
+        }
+        // -n that stops before the end (also at the last event: the end is not read)
+        for n in [10, 300 * inputs.len() as u64] {
+            let opts = ConvertOptions {
+                max_events: Some(n),
+                ..lhe_opts.clone()
+            };
+            convert(&inputs, &to("n.lhe"), &opts);
+            assert!(tail(&to("n.lhe")).is_empty(), "{name}, -n {n}");
+        }
+    }
+    // chunks joined are the single run, with -n beyond the events or within them, with --skip
+    for (input, skip, max) in [
+        (&a, 0, None),
+        (&gz, 0, None),
+        (&long, 0, None),
+        (&a, 0, Some(10_000)),
+        (&a, 0, Some(300)),
+        (&a, 0, Some(100)),
+        (&a, 7, Some(293)),
+        (&a, 7, Some(294)),
+    ] {
+        let opts = ConvertOptions {
+            skip,
+            max_events: max,
+            ..lhe_opts.clone()
+        };
+        let single = to("single.lhe");
+        let whole = convert(std::slice::from_ref(input), &single, &opts);
+        for threads in [1, 2] {
+            for n in [1u64, 3] {
+                let mut parts = Vec::new();
+                let mut stopped_early = false;
+                for i in 1..=n {
+                    let part = to(&format!("part{i}.lhe"));
+                    let chunk = ConvertOptions {
+                        threads,
+                        chunk: Some((i, n)),
+                        ..opts.clone()
+                    };
+                    let s = convert(std::slice::from_ref(input), &part, &chunk);
+                    if i < n && input != &long {
+                        // (the count of --chunk takes long's epilogue blocks for events:
+                        // a chunk before the last may reach the end, and its epilogue)
+                        assert!(
+                            tail(&part).is_empty(),
+                            "chunk {i} of {n} ends before the end"
+                        );
+                    } else if i == n {
+                        stopped_early = s.stopped_early;
+                    }
+                    parts.push(part);
+                }
+                assert_eq!(stopped_early, whole.stopped_early);
+                convert(&parts, &to("joined.lhe"), &lhe_opts);
+                assert!(
+                    read(Path::new(&to("joined.lhe"))) == read(Path::new(&single)),
+                    "{input}, --skip {skip}, -n {max:?}: {n} chunks on {threads} threads joined differ from the single run"
+                );
+            }
+        }
+    }
+    // a merge writes the production's, on every thread count; its chunks joined are the single run
+    let prod = write(
+        "prod.lhe",
+        &format!(
+            "{}{}",
+            &read_string(&production_lhe(dir.path(), 9)),
+            epilogue("3 4 5")
+        ),
+    );
+    let merged = to("merged.lhe");
+    run_merge(&job(&prod, &merged, Format::Lhe, 1, None)).unwrap();
+    assert_eq!(tail(&merged), epilogue("3 4 5"));
+    for threads in [1, 2] {
+        let out = to("merged_t.lhe");
+        run_merge(&job(&prod, &out, Format::Lhe, threads, None)).unwrap();
+        assert!(read(Path::new(&out)) == read(Path::new(&merged)));
+        let parts: Vec<String> = (1..=3)
+            .map(|i| {
+                let part = to(&format!("merged_part{i}.lhe"));
+                run_merge(&job(&prod, &part, Format::Lhe, threads, Some((i, 3)))).unwrap();
+                part
+            })
+            .collect();
+        convert(&parts, &to("merged_joined.lhe"), &lhe_opts);
+        assert!(
+            read(Path::new(&to("merged_joined.lhe"))) == read(Path::new(&merged)),
+            "merge chunks on {threads} threads joined differ from the single run"
+        );
+        // -n within the events: none
+        let mut n = job(&prod, &out, Format::Lhe, threads, None);
+        n.max_events = Some(5);
+        run_merge(&n).unwrap();
+        assert_eq!(tail(&out), "");
+    }
+}
+
+fn read_string(path: &str) -> String {
+    std::fs::read_to_string(path).unwrap()
+}
+
 /// A join of HepMC chunks given out of order (a shell glob sorts part_10
 /// before part_2) or twice was written silently with its event numbers out
 /// of order; it is refused, naming both files and numbers, with the same

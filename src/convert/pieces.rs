@@ -310,6 +310,19 @@ impl Pieces<'_> {
                     self.combined_processes.as_deref(),
                 ))),
             });
+        } else if let Some(known) = at.known.run.as_deref().filter(|_| ended) {
+            // the LHE epilogue, read at the input's end, goes to the run written (as on one
+            // thread: the last input's); the commit of this piece makes it the run the
+            // output ends with (`end_run`)
+            let mut run = known.clone();
+            run.take_epilogue_of(Some(reader.run_info()));
+            if run != *known {
+                at.version += 1;
+                at.known = Arc::new(Known {
+                    reader: reader.state(),
+                    run: Some(Arc::new(run)),
+                });
+            }
         }
     }
 

@@ -347,12 +347,19 @@ impl<R: BufRead> Reader<R> {
 
     /// Changes whenever the state later events are read in changes (a weight
     /// name met for the first time, a new positional slot, a comment between
-    /// events left open, the epilogue begun): equal before and after an event that left it as it was.
+    /// events left open, the epilogue begun or grown): equal before and after an event that left it as it was.
     pub fn names_generation(&self) -> u64 {
-        self.run.weight_names.len() as u64
+        // The epilogue is read piece by piece where the splitter cuts inside it (lines it takes
+        // for events): a piece in it goes on from the text the pieces before read, which the
+        // LHE output writes at its end. (Every part but the comment's bit only grows, and
+        // together they stay far below bit 63, the epilogue being at most MAX_EPILOGUE bytes:
+        // a read that changes any of them changes the sum.)
+        let epilogue = self.run.lhe.as_ref().map_or(0, |l| l.epilogue.len() as u64);
+        (self.run.weight_names.len() as u64
             + ((self.state.positional_slots.len() as u64) << 32)
             + (u64::from(self.state.in_epilogue) << 62)
-            + (u64::from(self.state.in_comment) << 63)
+            + (u64::from(self.state.in_comment) << 63))
+            .wrapping_add(epilogue << 16)
     }
 
     /// Bytes of the current piece read so far (see [`Reader::reset_fragment`]).
