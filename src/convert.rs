@@ -220,7 +220,12 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
         let mut reader = join.open(path)?;
         summary.inputs += 1;
         loop {
-            if stop.is_some_and(|n| summary.written >= n) {
+            let full = stop.is_some_and(|n| summary.written >= n);
+            let on = full && {
+                let input = reader.format();
+                reads_on_for_init(opts, format, input, summary.read, summary.written)
+            };
+            if full && !on {
                 let r = run.get_or_insert_with(|| {
                     begin_run(reader.run_info(), processes.as_deref(), init.as_ref())
                 });
@@ -247,8 +252,11 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             }
             if summary.read == opts.skip + 1 {
                 init = init_at(format, reader.run_info(), processes.as_deref(), &event);
+                if let Some(r) = run.as_mut() {
+                    init_here(r, format, &event);
+                }
             }
-            if summary.skipped < skip {
+            if summary.skipped < skip || full {
                 summary.skipped += 1;
                 continue;
             }
@@ -424,7 +432,12 @@ fn convert_parallel(
     };
     let source = |mut event: Event| -> Result<Option<ordered::Item>> {
         loop {
-            if stop.is_some_and(|n| summary.written >= n) {
+            let full = stop.is_some_and(|n| summary.written >= n);
+            let on = full
+                && reader.as_ref().is_none_or(|r| {
+                    reads_on_for_init(opts, format, r.format(), summary.read, summary.written)
+                });
+            if full && !on {
                 if run.is_none() {
                     if let Some(r) = reader.as_ref() {
                         run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()));
@@ -452,6 +465,8 @@ fn convert_parallel(
                 };
                 reader = Some(join.open(path)?);
                 summary.inputs += 1;
+                // (whether it reads on depends on its format)
+                continue;
             }
             let Some(r) = reader.as_mut() else { continue };
             if !r.read_event(&mut event)? {
@@ -480,8 +495,11 @@ fn convert_parallel(
             }
             if summary.read == opts.skip + 1 {
                 init = init_at(format, r.run_info(), processes.as_deref(), &event);
+                if let Some(x) = run.as_mut() {
+                    init_here(x, format, &event);
+                }
             }
-            if summary.skipped < skip {
+            if summary.skipped < skip || full {
                 summary.skipped += 1;
                 continue;
             }
@@ -617,6 +635,40 @@ fn begin_run(this_run: &RunInfo, processes: Option<&[Process]>, init: Option<&In
         run.processes.clone_from(processes);
     }
     run
+}
+
+/// The run written, taken at the end of an input that `--skip` passed over, given the init
+/// an LHE output's writer synthesises for it at the first event selected (`event`; it has
+/// the same with any first event then): a chunk's first event written is not that one, and
+/// a chunk that selects none has no event at all (it wrote beams 0).
+fn init_here(run: &mut RunInfo, format: Format, event: &Event) {
+    if format != Format::Lhe {
+        return;
+    }
+    if let Some((beams, processes)) = io::lhe::writer::synthesised_init(run, event) {
+        run.beams = beams;
+        run.processes = processes;
+    }
+}
+
+/// Whether a chunk that has written all it selects (none: more chunks than events) reads on
+/// to the first event selected, passing over it: an LHE output's init synthesised from
+/// another format is made there ([`init_at`]), and a chunk that selects no event writes the
+/// init of the others too (it wrote one made without an event, beams 0 and a process of
+/// cross section 0, and a join of the chunks refused its process as another's). `read`
+/// events were read, `written` written, the input's format `input`.
+fn reads_on_for_init(
+    opts: &ConvertOptions,
+    format: Format,
+    input: Format,
+    read: u64,
+    written: u64,
+) -> bool {
+    opts.chunk.is_some()
+        && format == Format::Lhe
+        && input != Format::Lhe
+        && written == 0
+        && read <= opts.skip
 }
 
 /// What a join of `inputs` changes in the run written ([`Join`]): when the

@@ -676,6 +676,78 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
     }
 }
 
+/// A chunk that selects no event (more chunks than events) wrote to LHE an `<init>` made
+/// without an event (beams 0, a process of cross section 0), and a join of the chunks was
+/// refused ("its processes [..] differ"): it writes the init of the others, made at the first
+/// event selected (read and passed over), also when that is in a later input; with the
+/// accounting of `--strict`, on one thread and two.
+#[test]
+fn chunks_that_select_no_event_write_the_init_of_the_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let hepmc2 = to("dijet.hepmc2");
+    std::fs::write(&hepmc2, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    let hepmc3 = to("dijet.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&hepmc2),
+        &hepmc3,
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    let head = |path: &str| {
+        let text = read_string(path);
+        let end = text.find("</init>").unwrap();
+        text[..end].to_string()
+    };
+    // 3 events selected of 50, of 100 (the first selected in the second input: the run
+    // written is taken at the first input's end, and the chunks with events wrote to LHE
+    // from HepMC3 their own first event's cross section), 40 of 100
+    for (inputs, skip) in [
+        (vec![hepmc2.clone()], 47),
+        (vec![hepmc3.clone()], 47),
+        (vec![hepmc2.clone(), hepmc2.clone()], 97),
+        (vec![hepmc3.clone(), hepmc3.clone()], 97),
+        (vec![hepmc3.clone(), hepmc3.clone()], 60),
+    ] {
+        let opts = ConvertOptions {
+            to: Some(Format::Lhe),
+            skip,
+            any_order: true,
+            strict: true,
+            ..Default::default()
+        };
+        let whole = to("whole.lhe");
+        convert::convert(&inputs, &whole, &opts).unwrap();
+        for threads in [1, 2] {
+            let n = 7u64;
+            let parts: Vec<String> = (1..=n)
+                .map(|i| {
+                    let part = to(&format!("part{i}.lhe"));
+                    let chunk = ConvertOptions {
+                        chunk: Some((i, n)),
+                        threads,
+                        ..opts.clone()
+                    };
+                    convert::convert(&inputs, &part, &chunk).unwrap();
+                    assert!(
+                        head(&part) == head(&whole),
+                        "{inputs:?}, --skip {skip}, chunk {i} of {n} on {threads} threads: {}",
+                        head(&part)
+                    );
+                    part
+                })
+                .collect();
+            let joined = to("joined.lhe");
+            convert::convert(&parts, &joined, &ConvertOptions::default())
+                .unwrap_or_else(|e| panic!("{inputs:?} on {threads} threads: {e}"));
+            assert!(
+                read(Path::new(&joined)) == read(Path::new(&whole)),
+                "{inputs:?}, --skip {skip}: chunks on {threads} threads joined differ from the single run"
+            );
+        }
+    }
+}
+
 /// The same inputs in pieces: the bytes of one thread (HepMC2 pieces start
 /// at indented `E` lines too, as its reader takes them), and an indented
 /// HepMC3 `E` line, which its reader refuses, the same error.
