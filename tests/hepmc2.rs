@@ -459,8 +459,14 @@ fn writer_numbers_barcodes_and_orders_orphans_first() {
     );
 }
 
+/// Particles attached to no vertex (a HepMC3 root without an end vertex, an LHE particle
+/// that attaches nowhere) are written first, under one vertex of their own without incoming
+/// particles, at the event's position (where HepMC3's root vertex is): with fresh barcodes
+/// that vertex is -1 and the others follow; with the stored ones it takes the barcode below
+/// the lowest (none below: all fresh). They were refused (exit 3: "particle 5 (pdg 22,
+/// status 1) is attached to no vertex: HepMC2 cannot write it").
 #[test]
-fn writer_rejects_what_hepmc2_cannot_hold() {
+fn particles_attached_to_no_vertex_get_a_vertex_of_their_own() {
     let run = RunInfo::default();
     let mut e = two_body_event();
     e.add_particle(Particle::new(
@@ -469,25 +475,65 @@ fn writer_rejects_what_hepmc2_cannot_hold() {
         FourVector::new(1.0, 0.0, 0.0, 1.0),
         0.0,
     ));
-    let mut w = Writer::new(Vec::new(), WriteOptions::default());
-    match w.write_event(&e, &run) {
-        Err(Error::Event { context, message }) => {
-            assert!(context.contains("event 1 (number 42)"), "{context}");
-            assert!(
-                message.contains("particle 5 (pdg 22, status 1) is attached to no vertex"),
-                "{message}"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
-    // Nothing was written for the failed event.
-    assert!(w.get_ref().is_empty());
+    e.position = Some(FourVector::new(1.0, 2.0, 3.0, 4.0));
+    e.weights.clear();
+    let text = write_all(&[(e.clone(), run.clone())], WriteOptions::default()).unwrap();
+    check_delphes_rules(&text).unwrap();
+    let expected = "HepMC::Version 2.06.09\n\
+        HepMC::IO_GenEvent-START_EVENT_LISTING\n\
+        E 42 -1 -1.0 -1.0 -1.0 0 -3 3 10002 0 0 0\n\
+        U GEV MM\n\
+        V -1 0 1.0 2.0 3.0 4.0 0 1 0\n\
+        P 10001 22 1.0 0.0 0.0 1.0 0.0 1 0.0 0.0 0 0\n\
+        V -2 0 0.0 0.0 0.0 0.0 1 1 0\n\
+        P 10002 2212 0.0 0.0 6500.0 6500.0 0.938 4 0.0 0.0 -2 0\n\
+        P 10003 23 0.0 0.0 10.0 91.7 91.1876 2 0.0 0.0 -3 0\n\
+        V -3 0 0.1 0.2 0.3 0.4 0 2 0\n\
+        P 10004 13 40.0 0.0 5.0 45.0 0.105 1 0.0 0.0 0 0\n\
+        P 10005 -13 -40.0 0.0 5.0 45.0 0.105 1 0.0 0.0 0 0\n\
+        HepMC::IO_GenEvent-END_EVENT_LISTING\n";
+    assert_eq!(String::from_utf8_lossy(&text), expected);
+    let back = read_ok(&text, "t");
+    let b = &back[0].0;
+    assert_eq!(b.vertices[0].incoming.len(), 0);
+    assert_eq!(b.particles[0].pdg_id, 22);
+    assert_eq!(b.particles[0].production_vertex, Some(VertexId(0)));
+    assert_eq!(b.signal_vertex, Some(VertexId(2)));
 
+    // Stored barcodes: the extra vertex goes below the lowest.
+    let mut stored = e.clone();
+    for (i, p) in stored.particles.iter_mut().enumerate() {
+        p.barcode = 7 + i as i32;
+    }
+    stored.vertices[0].barcode = -5;
+    stored.vertices[1].barcode = -9;
+    let text = write_all(&[(stored.clone(), run.clone())], WriteOptions::default()).unwrap();
+    check_delphes_rules(&text).unwrap();
+    let s = String::from_utf8_lossy(&text);
+    assert!(
+        s.contains("\nE 42 -1 -1.0 -1.0 -1.0 0 -9 3 9 0 0 0\nU GEV MM\nV -10 0 1.0 2.0 3.0 4.0 0 1 0\nP 11 22 "),
+        "{s}"
+    );
+    assert!(
+        s.contains("\nV -5 0 0.0 0.0 0.0 0.0 1 1 0\nP 9 2212 "),
+        "{s}"
+    );
+    // none below the lowest: every barcode is fresh
+    stored.vertices[1].barcode = i32::MIN;
+    let text = write_all(&[(stored, run.clone())], WriteOptions::default()).unwrap();
+    assert_eq!(String::from_utf8_lossy(&text), expected);
+}
+
+#[test]
+fn writer_rejects_what_hepmc2_cannot_hold() {
+    let run = RunInfo::default();
     let mut e = two_body_event();
     e.add_incoming(VertexId(1), ParticleId(3)); // mu2 produced and ending at vertex 2
     let mut w = Writer::new(Vec::new(), WriteOptions::default());
     let msg = w.write_event(&e, &run).unwrap_err().to_string();
     assert!(msg.contains("self-loop"), "{msg}");
+    // Nothing was written for the failed event.
+    assert!(w.get_ref().is_empty());
 }
 
 /// Weight names are written between quotes as they are, as HepMC 2.06 and

@@ -666,3 +666,53 @@ fn a_repeated_attribute_takes_its_last_copy() {
     assert_eq!(e_line.split(' ').nth(4), Some("0.2"), "{e_line}");
     assert_eq!(lines_starting(&v2, "C "), ["C 2.0 0.2"]);
 }
+
+/// A HepMC2 vertex without incoming particles (HepMC3's inputSingleVertexHepMC2.hepmc, Sherpa)
+/// is dissolved in HepMC3, its outgoing particles written without a production vertex; those
+/// with no end vertex either are attached to no vertex at all. HepMC2 output puts them under
+/// one vertex of their own, without incoming particles, written first, as the HepMC2 input had
+/// them (they were refused, exit 3: "particle 2 (pdg 22, status 1) is attached to no vertex:
+/// HepMC2 cannot write it"; HepMC3's WriterAsciiHepMC2 drops them). The one that ends in a
+/// vertex is that vertex's orphan incoming particle, and the HepMC3 reader takes the first
+/// two root particles as the beams. A file of one such vertex comes back as it was.
+#[test]
+fn root_particles_attached_to_no_vertex_come_back_under_one_vertex_in_hepmc2() {
+    let input = b"HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n\
+        E 1 -1 -1.0 -1.0 -1.0 0 0 2 0 0 0 0\nU GEV MM\n\
+        V -1 0 0.0 0.0 0.0 0.0 0 3 0\n\
+        P 10001 11 0.0 0.0 10.0 10.0 0.0 2 0.0 0.0 -2 0\n\
+        P 10002 22 0.0 1.0 0.0 1.0 0.0 1 0.0 0.0 0 0\n\
+        P 10003 211 1.0 0.0 0.0 1.5 0.1 1 0.0 0.0 0 0\n\
+        V -2 0 0.0 0.0 0.0 0.0 0 1 0\n\
+        P 10004 11 0.0 0.0 10.0 10.0 0.0 1 0.0 0.0 0 0\n\
+        HepMC::IO_GenEvent-END_EVENT_LISTING\n";
+    let v3 = hepmc2_to_hepmc3(input);
+    assert_eq!(lines_starting(&v3, "V "), ["V -1 0 [1]"]);
+    let back = hepmc3_to_hepmc2(&v3);
+    quirk_merge::io::hepmc2::check_delphes_rules(&back).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&back),
+        "HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n\
+         E 1 -1 -1.0 -1.0 -1.0 0 0 2 10003 10001 0 0\nU GEV MM\n\
+         V -1 0 0.0 0.0 0.0 0.0 0 2 0\n\
+         P 10001 22 0.0 1.0 0.0 1.0 0.0 1 0.0 0.0 0 0\n\
+         P 10002 211 1.0 0.0 0.0 1.5 0.1 1 0.0 0.0 0 0\n\
+         V -2 0 0.0 0.0 0.0 0.0 1 1 0\n\
+         P 10003 11 0.0 0.0 10.0 10.0 0.0 2 0.0 0.0 -2 0\n\
+         P 10004 11 0.0 0.0 10.0 10.0 0.0 1 0.0 0.0 0 0\n\
+         HepMC::IO_GenEvent-END_EVENT_LISTING\n"
+    );
+
+    let single = b"HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n\
+        E 7 -1 -1.0 -1.0 -1.0 0 0 1 10001 10002 0 0\nU GEV CM\n\
+        V -1 0 0.0 0.0 0.0 0.0 0 3 0\n\
+        P 10001 2212 0.0 0.0 10.0 10.0 0.938 4 0.0 0.0 0 0\n\
+        P 10002 2212 0.0 0.0 -10.0 10.0 0.938 4 0.0 0.0 0 0\n\
+        P 10003 211 1.0 0.0 0.0 1.5 0.1 1 0.0 0.0 0 2 1 501 2 0\n\
+        HepMC::IO_GenEvent-END_EVENT_LISTING\n";
+    let back = hepmc3_to_hepmc2(&hepmc2_to_hepmc3(single));
+    assert_eq!(
+        String::from_utf8_lossy(&back),
+        String::from_utf8_lossy(single)
+    );
+}

@@ -1067,14 +1067,11 @@ fn self_and_cyclic_lhe_mothers_are_kept_and_written_or_refused_clearly() {
         let back = write_as(Format::Lhe, &run, &events).unwrap();
         let (_, again) = read_ok(dir.path(), &format!("again-{name}"), &back);
         same_event(&events[0], &again[0]).unwrap();
-        // Written everywhere but where the target format cannot hold it: HepMC2 has no
-        // place for a particle without a vertex, HepMC3 no undeclared cycle.
+        // Written everywhere (HepMC2 puts the particle attached to no vertex under a vertex
+        // of its own without incoming particles).
         for format in OUTPUTS {
             let result = write_as(format, &run, &events);
-            let refused = match (name, format) {
-                ("own_mother.lhe", Format::HepMC2) => Some("particle 6 (pdg 21, status 1) is attached to no vertex: HepMC2 cannot write it"),
-                _ => None,
-            };
+            let refused: Option<&str> = None;
             match (result, refused) {
                 (Ok(bytes), None) => assert!(!bytes.is_empty()),
                 (Err(e @ Error::Event { .. }), Some(says)) => {

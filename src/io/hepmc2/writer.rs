@@ -25,14 +25,18 @@
 //! - Every line below [`DELPHES_MAX_LINE`] bytes unless
 //!   [`WriteOptions::no_line_limit`]; a longer line is an [`Error::Event`] (exit
 //!   3, as for every event the target cannot hold) that names the event and the line.
-//! - A particle attached to no vertex cannot be written: an [`Error::Event`].
+//! - Particles attached to no vertex (neither produced nor ending anywhere: HepMC3
+//!   roots such as the outgoing particles of a dissolved vertex without incoming
+//!   particles, LHE particles that attach nowhere) are written first, as the
+//!   outgoing particles of one vertex of their own with no incoming particles, as
+//!   HepMC2 files hold them (single-vertex files, Sherpa); see [`Writer::plan`].
 //!
 //! Each event's text is built in one reused buffer and written with one `write_all`.
 
 use super::BarcodeMap;
 use crate::error::{Error, Result};
-use crate::event::{Event, LengthUnit, MomentumUnit, RunInfo, VertexId};
-use crate::io::float::{push_f64, push_int};
+use crate::event::{Event, LengthUnit, MomentumUnit, Particle, RunInfo, VertexId};
+use crate::io::float::{push_f64, push_int, FloatStyle};
 use crate::io::text::{parse_f64, parse_i64, Fields};
 use crate::io::{out_err, EventBuffer, WriteOptions, DELPHES_MAX_LINE};
 use std::io::Write;
@@ -75,6 +79,11 @@ struct Scratch {
     write_index: Vec<u32>,
     seen_particles: BarcodeMap,
     seen_vertices: BarcodeMap,
+    /// The particles attached to no vertex, in arena order: the outgoing
+    /// particles of the extra first vertex (none: no extra vertex).
+    homeless: Vec<u32>,
+    /// The extra vertex's barcode when the stored barcodes are used.
+    home_barcode: i32,
     /// The names of the last `N` line checked for a name given twice, and its
     /// count: the line is written for every event, its names change seldom,
     /// so they are compared (as cheap as writing them) and checked only when
@@ -95,6 +104,8 @@ impl<W: Write> Writer<W> {
                 write_index: Vec::new(),
                 seen_particles: BarcodeMap::new(1),
                 seen_vertices: BarcodeMap::new(-1),
+                homeless: Vec::new(),
+                home_barcode: -1,
                 checked_names: (Vec::new(), 0),
             }),
         }
@@ -182,6 +193,18 @@ impl<W: Write> Writer<W> {
     }
 
     /// Place every particle in write order and decide whether the stored barcodes can be used.
+    ///
+    /// HepMC2 has no particle without a vertex: each is listed after the `V` line
+    /// of the vertex that produces it, or as an orphan incoming particle of the
+    /// one it ends in. Those attached to none (a HepMC3 root particle without an
+    /// end vertex, e.g. the outgoing particles of a vertex without incoming
+    /// particles, which HepMC3 dissolves; an LHE particle that attaches nowhere)
+    /// are placed first, as the outgoing particles of one extra vertex with no
+    /// incoming particles: the form such particles have in HepMC2 files
+    /// (HepMC3's single-vertex `inputSingleVertexHepMC2.hepmc`, Sherpa), so a
+    /// HepMC2 -> HepMC3 -> HepMC2 round trip gives that vertex back. (HepMC3's
+    /// `WriterAsciiHepMC2` writes only the particles its vertices list and so
+    /// drops them; a HepMC2 event never has any, so HepMC2 -> HepMC2 is unchanged.)
     fn plan(&mut self, event: &Event) -> Result<bool> {
         // The links are checked here, in the placement pass, rather than by a
         // separate `Event::check_links` pass: every particle is placed either
@@ -191,7 +214,16 @@ impl<W: Write> Writer<W> {
         let nv = event.vertices.len();
         self.scratch.write_index.clear();
         self.scratch.write_index.resize(np, 0);
+        self.scratch.homeless.clear();
         let mut placed = 0u32;
+        for (i, p) in event.particles.iter().enumerate() {
+            // (one still listed by a vertex is refused below: its links disagree)
+            if p.production_vertex.is_none() && p.end_vertex.is_none() {
+                placed += 1;
+                self.scratch.write_index[i] = placed;
+                self.scratch.homeless.push(i as u32);
+            }
+        }
         for (vi, v) in event.vertices.iter().enumerate() {
             let here = Some(VertexId(vi as u32));
             for (&p, outgoing) in v
@@ -269,23 +301,33 @@ impl<W: Write> Writer<W> {
                 .enumerate()
                 .find(|(i, _)| self.scratch.write_index[*i] == 0)
                 .ok_or_else(|| self.event_error(event, "particle placement is inconsistent"))?;
-            let message = if p.production_vertex.is_none() && p.end_vertex.is_none() {
-                format!(
-                    "particle {} (pdg {}, status {}) is attached to no vertex: HepMC2 cannot write it",
-                    i + 1,
-                    p.pdg_id,
-                    p.status
-                )
-            } else {
-                format!(
-                    "particle {} (pdg {}, status {}) is not listed by the vertex it is attached to",
-                    i + 1,
-                    p.pdg_id,
-                    p.status
-                )
-            };
+            let message = format!(
+                "particle {} (pdg {}, status {}) is not listed by the vertex it is attached to",
+                i + 1,
+                p.pdg_id,
+                p.status
+            );
             return Err(self.event_error(event, message));
         }
+        let stored = self.stored_barcodes_valid(event);
+        if !stored || self.scratch.homeless.is_empty() {
+            return Ok(stored);
+        }
+        // The extra vertex takes the barcode below every stored one (none left
+        // below: every vertex is numbered afresh).
+        let lowest = event.vertices.iter().map(|v| v.barcode).min().unwrap_or(0);
+        match lowest.checked_sub(1) {
+            Some(bc) => {
+                self.scratch.home_barcode = bc;
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+
+    /// True when the stored barcodes can be written: every particle's positive,
+    /// every vertex's negative, each unique.
+    fn stored_barcodes_valid(&mut self, event: &Event) -> bool {
         // Strictly increasing particle and decreasing vertex barcodes (what
         // HepMC2 writes and its files hold) are unique without a map.
         let increasing = event.particles.first().is_none_or(|p| p.barcode > 0)
@@ -299,7 +341,7 @@ impl<W: Write> Writer<W> {
                 .windows(2)
                 .all(|w| w[0].barcode > w[1].barcode);
         if increasing {
-            return Ok(true);
+            return true;
         }
         self.scratch.seen_particles.clear();
         self.scratch.seen_vertices.clear();
@@ -311,14 +353,16 @@ impl<W: Write> Writer<W> {
             && event.vertices.iter().enumerate().all(|(i, v)| {
                 v.barcode < 0 && self.scratch.seen_vertices.insert(v.barcode, i as u32)
             });
-        Ok(stored)
+        stored
     }
 
     /// Write one event (the file header first, once).
     pub fn write_event(&mut self, event: &Event, run: &RunInfo) -> Result<()> {
         let stored = self.plan(event)?;
+        // the extra first vertex of the particles attached to none
+        let home = usize::from(!self.scratch.homeless.is_empty());
         if 10000u64 + event.particles.len() as u64 > i32::MAX as u64
-            || event.vertices.len() as u64 > i32::MAX as u64
+            || (event.vertices.len() + home) as u64 > i32::MAX as u64
         {
             return Err(
                 self.event_error(event, "too many particles or vertices for HepMC2 barcodes")
@@ -342,7 +386,7 @@ impl<W: Write> Writer<W> {
             if stored {
                 event.vertices[i].barcode
             } else {
-                -(i as i32) - 1
+                -((i + home) as i32) - 1
             }
         };
         let signal = match event.signal_vertex {
@@ -390,7 +434,7 @@ impl<W: Write> Writer<W> {
         for v in [
             event.process_id.unwrap_or(0),
             signal,
-            event.vertices.len() as i32,
+            (event.vertices.len() + home) as i32,
             beams[0],
             beams[1],
         ] {
@@ -492,7 +536,35 @@ impl<W: Write> Writer<W> {
             lines.end(out);
         }
 
-        // V and P lines
+        // V and P lines: first the extra vertex of the particles attached to
+        // none, at the event's position (where HepMC3 places its root vertex,
+        // which produces them), then the event's vertices
+        if home == 1 {
+            out.extend_from_slice(b"V ");
+            push_int(
+                out,
+                if stored {
+                    self.scratch.home_barcode
+                } else {
+                    -1
+                },
+            );
+            out.extend_from_slice(b" 0");
+            let at = event.position.unwrap_or_default();
+            for x in [at.px, at.py, at.pz, at.e] {
+                out.push(b' ');
+                push_f64(out, x, style);
+            }
+            out.extend_from_slice(b" 0 ");
+            push_int(out, self.scratch.homeless.len());
+            out.extend_from_slice(b" 0");
+            lines.end(out);
+            for &i in &self.scratch.homeless {
+                let i = i as usize;
+                push_particle(out, &event.particles[i], particle_bc(i), 0, style);
+                lines.end(out);
+            }
+        }
         for (vi, v) in event.vertices.iter().enumerate() {
             let n_orphan = v
                 .incoming
@@ -524,31 +596,8 @@ impl<W: Write> Writer<W> {
                 .filter(|p| event.particles[p.index()].production_vertex.is_none());
             for &pid in orphans.chain(v.outgoing.iter()) {
                 let p = &event.particles[pid.index()];
-                out.extend_from_slice(b"P ");
-                push_int(out, particle_bc(pid.index()));
-                out.push(b' ');
-                push_int(out, p.pdg_id);
-                let m = &p.momentum;
-                for x in [m.px, m.py, m.pz, m.e, p.mass] {
-                    out.push(b' ');
-                    push_f64(out, x, style);
-                }
-                out.push(b' ');
-                push_int(out, p.status);
-                out.push(b' ');
-                push_f64(out, p.theta, style);
-                out.push(b' ');
-                push_f64(out, p.phi, style);
-                out.push(b' ');
-                push_int(out, p.end_vertex.map_or(0, |e| vertex_bc(e.index())));
-                out.push(b' ');
-                push_int(out, p.flows.len());
-                for &(index, value) in &p.flows {
-                    out.push(b' ');
-                    push_int(out, index);
-                    out.push(b' ');
-                    push_int(out, value);
-                }
+                let end = p.end_vertex.map_or(0, |e| vertex_bc(e.index()));
+                push_particle(out, p, particle_bc(pid.index()), end, style);
                 lines.end(out);
             }
         }
@@ -592,6 +641,36 @@ impl<W: Write> Writer<W> {
         self.inner.write_all(&self.buf).map_err(out_err("output"))?;
         self.inner.flush().map_err(out_err("output"))?;
         Ok(self.inner)
+    }
+}
+
+/// Append a `P` line (without its line end) for `p` with barcode `bc` and end vertex barcode `end`.
+#[inline]
+fn push_particle(out: &mut Vec<u8>, p: &Particle, bc: i32, end: i32, style: FloatStyle) {
+    out.extend_from_slice(b"P ");
+    push_int(out, bc);
+    out.push(b' ');
+    push_int(out, p.pdg_id);
+    let m = &p.momentum;
+    for x in [m.px, m.py, m.pz, m.e, p.mass] {
+        out.push(b' ');
+        push_f64(out, x, style);
+    }
+    out.push(b' ');
+    push_int(out, p.status);
+    out.push(b' ');
+    push_f64(out, p.theta, style);
+    out.push(b' ');
+    push_f64(out, p.phi, style);
+    out.push(b' ');
+    push_int(out, end);
+    out.push(b' ');
+    push_int(out, p.flows.len());
+    for &(index, value) in &p.flows {
+        out.push(b' ');
+        push_int(out, index);
+        out.push(b' ');
+        push_int(out, value);
     }
 }
 
