@@ -305,6 +305,15 @@ pub struct Event {
     pub heavy_ion: Option<String>,
     /// HepMC3 event position offset (`E ... @ x y z t`).
     pub position: Option<FourVector>,
+    /// True when an all-zero vertex position means that none was given, as in HepMC3
+    /// (whose reader sets it: a `V` line without `@`, an implicit vertex, and `@ 0 0 0 0`,
+    /// which HepMC3 takes as unset), rather than an explicit 0 0 0 0 (HepMC2, where
+    /// Sherpa writes such vertices below displaced ones). HepMC2 output, which has no
+    /// unset position, writes such a vertex where HepMC3 places it
+    /// ([`Event::vertex_position`]), as HepMC3's `WriterAsciiHepMC2` does; with false it
+    /// writes the zeros, so HepMC2 -> HepMC2 stays exact.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub zero_position_unset: bool,
     /// Attributes not otherwise understood, verbatim.
     pub attributes: Vec<Attribute>,
     /// LHE-only content, present when the event came from LHE.
@@ -332,6 +341,7 @@ impl Clone for Event {
             cross_section: self.cross_section.clone(),
             heavy_ion: self.heavy_ion.clone(),
             position: self.position,
+            zero_position_unset: self.zero_position_unset,
             attributes: self.attributes.clone(),
             lhe: self.lhe.clone(),
         }
@@ -361,6 +371,7 @@ impl Clone for Event {
             cross_section,
             heavy_ion,
             position,
+            zero_position_unset,
             attributes,
             lhe,
         } = source;
@@ -382,6 +393,7 @@ impl Clone for Event {
         self.cross_section.clone_from(cross_section);
         self.heavy_ion.clone_from(heavy_ion);
         self.position = *position;
+        self.zero_position_unset = *zero_position_unset;
         self.attributes.clone_from(attributes);
         self.lhe.clone_from(lhe);
     }
@@ -413,6 +425,7 @@ impl Event {
         self.cross_section = None;
         self.heavy_ion = None;
         self.position = None;
+        self.zero_position_unset = false;
         self.attributes.clear();
         self.lhe = None;
     }
@@ -473,15 +486,7 @@ impl Event {
     /// production point and the jets tree's places) come from here.
     pub fn vertex_position(&self, v: VertexId) -> FourVector {
         let top = self.position.unwrap_or(FourVector::ZERO);
-        let cycles = self.attributes.iter().any(|a| {
-            a.target == AttributeTarget::Event
-                && a.name == "cycles"
-                && a.value
-                    .split_ascii_whitespace()
-                    .next()
-                    .and_then(|t| t.parse::<i64>().ok())
-                    .is_some_and(|c| c != 0)
-        });
+        let cycles = self.declares_cycles();
         let mut at = v;
         // (bounded: a cycle of unset vertices ends at the event's position, never loops)
         for _ in 0..=self.vertices.len() {
@@ -505,6 +510,86 @@ impl Event {
             }
         }
         top
+    }
+
+    /// [`Event::vertex_position`] of every vertex, into `out` (indexed by vertex), in time
+    /// linear in the event's size: each vertex is looked up once, the chains of unset
+    /// vertices above it sharing the answer (one lookup per vertex would be quadratic in a
+    /// long chain of unset vertices). `marks` is scratch space, reused between calls.
+    pub fn vertex_positions(&self, out: &mut Vec<FourVector>, marks: &mut Vec<u32>) {
+        const DONE: u32 = u32::MAX;
+        let nv = self.vertices.len();
+        let top = self.position.unwrap_or(FourVector::ZERO);
+        let cycles = self.declares_cycles();
+        out.clear();
+        out.resize(nv, top);
+        marks.clear();
+        marks.resize(nv, 0);
+        // the vertex an unset vertex takes its place from (None: the top)
+        let parent = |v: usize| -> Option<usize> {
+            if cycles {
+                return None;
+            }
+            self.vertices[v]
+                .incoming
+                .iter()
+                .find_map(|p| {
+                    self.particles
+                        .get(p.index())
+                        .and_then(|p| p.production_vertex)
+                })
+                .map(|w| w.index())
+                .filter(|&w| w < nv)
+        };
+        for v in 0..nv {
+            if marks[v] == DONE {
+                continue;
+            }
+            // the unset vertices met from `v` are marked with its walk number
+            let walk = v as u32 + 1;
+            let mut at = v;
+            let place = loop {
+                if marks[at] == DONE {
+                    break out[at];
+                }
+                if marks[at] == walk {
+                    break top; // a cycle of unset vertices
+                }
+                let vertex = &self.vertices[at];
+                if !position_unset(&vertex.position) {
+                    marks[at] = DONE;
+                    out[at] = vertex.position;
+                    break vertex.position;
+                }
+                marks[at] = walk;
+                match parent(at) {
+                    Some(w) => at = w,
+                    None => break top,
+                }
+            };
+            let mut at = v;
+            while marks[at] == walk {
+                marks[at] = DONE;
+                out[at] = place;
+                match parent(at) {
+                    Some(w) => at = w,
+                    None => break,
+                }
+            }
+        }
+    }
+
+    /// True when the event declares cycles (a nonzero `cycles` attribute, HepMC3).
+    fn declares_cycles(&self) -> bool {
+        self.attributes.iter().any(|a| {
+            a.target == AttributeTarget::Event
+                && a.name == "cycles"
+                && a.value
+                    .split_ascii_whitespace()
+                    .next()
+                    .and_then(|t| t.parse::<i64>().ok())
+                    .is_some_and(|c| c != 0)
+        })
     }
 
     /// The nominal (first) weight, 1 when the event has none.
@@ -791,6 +876,53 @@ mod tests {
             err.starts_with("vertex 1: the position") && err.contains("too large"),
             "{err}"
         );
+    }
+
+    /// `vertex_positions` gives `vertex_position` of every vertex: inherited along chains
+    /// of unset vertices (also one met halfway from another start), the top at the event's
+    /// position, a cycle of unset vertices and a declared cycle at the event's position, a
+    /// link to a vertex that does not exist at the top.
+    #[test]
+    fn vertex_positions_is_vertex_position_of_each() {
+        let mut e = Event::new();
+        e.position = Some(FourVector::new(9.0, 9.0, 9.0, 9.0));
+        let at = FourVector::new(1.0, 2.0, 3.0, 4.0);
+        let p = || Particle::new(21, 2, FourVector::new(0.0, 0.0, 1.0, 1.0), 0.0);
+        let vs: Vec<VertexId> = (0..8).map(|_| e.add_vertex(Vertex::default())).collect();
+        e.vertices[1].position = at;
+        // 3 <- 2 <- 1 (set) <- 0 (unset, no parent): 2 and 3 at 1's place, 0 at the top
+        for (from, to) in [(0, 1), (1, 2), (2, 3), (5, 4), (4, 5), (5, 6)] {
+            let q = e.add_particle(p());
+            e.add_outgoing(vs[from], q);
+            e.add_incoming(vs[to], q);
+        }
+        // 7 comes from a vertex that does not exist
+        let q = e.add_particle(p());
+        e.particles[q.index()].production_vertex = Some(VertexId(40));
+        e.add_incoming(vs[7], q);
+        let (mut out, mut marks) = (Vec::new(), Vec::new());
+        for declared in [false, true] {
+            if declared {
+                e.attributes.push(Attribute {
+                    target: AttributeTarget::Event,
+                    name: "cycles".into(),
+                    value: "1".into(),
+                });
+            }
+            // twice: the scratch space is reused
+            for _ in 0..2 {
+                e.vertex_positions(&mut out, &mut marks);
+                let each: Vec<FourVector> = vs.iter().map(|&v| e.vertex_position(v)).collect();
+                assert_eq!(out, each);
+            }
+            let top = e.position.unwrap();
+            let inherited = if declared { top } else { at };
+            assert_eq!(
+                out,
+                [top, at, inherited, inherited, top, top, top, top],
+                "{declared}"
+            );
+        }
     }
 
     /// `clone_from` gives what `clone` gives, into the arenas already there.

@@ -716,3 +716,59 @@ fn root_particles_attached_to_no_vertex_come_back_under_one_vertex_in_hepmc2() {
         String::from_utf8_lossy(single)
     );
 }
+
+/// HepMC2 has no unset vertex position: HepMC3 -> HepMC2 writes a vertex without one where
+/// HepMC3 places it (GenVertex::position(): the production vertex of its first incoming
+/// particle that has one, recursively, then the event's position; an explicit `@ 0 0 0 0` is
+/// unset too), as HepMC3's WriterAsciiHepMC2 and pyhepmc do for this input. They were written
+/// at 0 0 0 0. HepMC3 output keeps them unset (HepMC3 reads the same places back), and a
+/// HepMC2 input's explicit 0 0 0 0 below a displaced vertex (Sherpa) stays 0 0 0 0.
+#[test]
+fn hepmc2_output_places_unset_hepmc3_vertices_where_hepmc3_does() {
+    let input = b"HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\nE 1 5 8\nU GEV MM\n\
+        P 1 0 2212 0 0 6500 6500 0.938 4\nP 2 0 2212 0 0 -6500 6500 0.938 4\n\
+        V -1 0 [1] @ 1 2 30 40\nP 3 -1 21 0 0 1000 1000 0 21\n\
+        V -2 0 [2] @ 5 6 70 80\nP 4 -2 21 0 0 -1000 1000 0 21\n\
+        V -3 0 [4,3]\nP 5 -3 8 0 0 0 2000 1000 22\nP 6 -3 -8 0 0 0 0 0 1\n\
+        P 7 5 8 0 0 0 2000 1000 1\nV -5 0 [7] @ 0 0 0 0\nP 8 -5 21 0 0 0 0 0 1\n\
+        E 2 1 2 @ 7 8 9 10\nU GEV MM\nP 1 0 2212 0 0 1 1 0.938 4\nV -1 0 [1]\nP 2 -1 22 0 0 1 1 0 1\n\
+        HepMC::Asciiv3-END_EVENT_LISTING\n";
+    let v2 = hepmc3_to_hepmc2(input);
+    let places: Vec<String> = lines_starting(&v2, "V ")
+        .iter()
+        .map(|l| l.split(' ').skip(1).take(6).collect::<Vec<_>>().join(" "))
+        .collect();
+    assert_eq!(
+        places,
+        [
+            "-1 0 1.0 2.0 30.0 40.0",
+            "-2 0 5.0 6.0 70.0 80.0",
+            "-3 0 5.0 6.0 70.0 80.0",
+            "-4 0 5.0 6.0 70.0 80.0",
+            "-5 0 5.0 6.0 70.0 80.0",
+            "-1 0 7.0 8.0 9.0 10.0",
+        ]
+    );
+    let (run, events, err) = read_all(input, "in.hepmc3");
+    assert!(err.is_none(), "{err:?}");
+    let v3 = write_all(&run, &events, WriteOptions::default());
+    assert_eq!(lines_starting(&v3, "V -3 0 "), ["V -3 0 [4,3]"]);
+
+    let sherpa = b"HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n\
+        E 1 -1 -1.0 -1.0 -1.0 0 0 2 0 0 0 0\nU GEV MM\n\
+        V -1 0 1.0 2.0 3.0 4.0 0 1 0\n\
+        P 10001 21 0.0 0.0 10.0 10.0 0.0 2 0.0 0.0 -2 0\n\
+        V -2 0 0.0 0.0 0.0 0.0 0 1 0\n\
+        P 10002 21 0.0 0.0 10.0 10.0 0.0 1 0.0 0.0 0 0\n\
+        HepMC::IO_GenEvent-END_EVENT_LISTING\n";
+    let mut reader = quirk_merge::io::hepmc2::Reader::new(&sherpa[..], "in.hepmc2").unwrap();
+    let mut event = Event::new();
+    assert!(reader.read_event(&mut event).unwrap());
+    let mut writer = quirk_merge::io::hepmc2::Writer::new(Vec::new(), WriteOptions::default());
+    writer.write_event(&event, reader.run_info()).unwrap();
+    let again = writer.finish(reader.run_info()).unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&again),
+        String::from_utf8_lossy(sherpa)
+    );
+}

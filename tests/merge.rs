@@ -1063,7 +1063,8 @@ fn recycled_jets_in_mev_and_cm_are_converted_cached_or_read_again() {
 /// A HepMC3 production event whose quirk comes out of a vertex without a position of its own
 /// (an implicit vertex, `P 7 5 ..`): HepMC3 places that vertex at its ancestors' point, (1, 2,
 /// 30, 40) mm, and the annihilation vertex and the pi0 decays go there, the quirks' production
-/// point (they were put at 0 0 0 0). One thread and two.
+/// point (they were put at 0 0 0 0), and so does the copied quirk vertex in HepMC2 output.
+/// One thread and two.
 #[test]
 fn an_unset_hepmc3_production_vertex_is_at_its_ancestors_point() {
     let dir = tempfile::tempdir().unwrap();
@@ -1106,11 +1107,11 @@ fn an_unset_hepmc3_production_vertex_is_at_its_ancestors_point() {
             .inspect(|v| assert_eq!(v.position, at, "{threads} threads"))
             .count();
         assert!(n_pi0_vertices > 0);
-        // every vertex, the quirk's implicit one too (0 0 0 0 in HepMC2: placed by its
-        // ancestors), is at the production point
-        for v in 0..ev.vertices.len() {
-            let v = quirk_merge::VertexId(v as u32);
-            assert_eq!(ev.vertex_position(v), at, "{threads} threads");
+        // every vertex, the quirk's implicit one too, is written at the production point
+        // (the copied one was written at 0 0 0 0 beside the annihilation vertex at the
+        // inherited place: HepMC2 output of HepMC3 input writes where HepMC3 places it)
+        for v in &ev.vertices {
+            assert_eq!(v.position, at, "{threads} threads");
         }
     }
 }

@@ -2029,3 +2029,39 @@ fn inputs_without_a_boundary_within_a_piece_fail_as_on_one_thread() {
         }
     }
 }
+
+/// HepMC3 -> HepMC2 with unset vertex positions (written where HepMC3 places them) and root
+/// particles attached to no vertex (written under a vertex of their own): the same bytes and
+/// summary for every thread count and piece size, the places inherited in every event.
+#[test]
+fn hepmc3_unset_positions_and_roots_convert_to_hepmc2_alike_in_pieces() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("HepMC::Version 3.02.06\nHepMC::Asciiv3-START_EVENT_LISTING\n");
+    for i in 1..=60 {
+        text.push_str(&format!(
+            "E {i} 2 5 @ 0 0 {i} 0\nU GEV MM\nP 1 0 2212 0 0 6500 6500 0.938 4\n\
+             V -1 0 [1] @ 1 2 {i} 40\nP 2 -1 21 0 0 1000 1000 0 21\nV -2 0 [2]\n\
+             P 3 -2 21 0 0 1000 1000 0 1\nP 4 0 22 0 1 0 1 0 1\nP 5 0 22 0 -1 0 1 0 1\n"
+        ));
+    }
+    text.push_str("HepMC::Asciiv3-END_EVENT_LISTING\n");
+    let input = dir.path().join("unset.hepmc3");
+    std::fs::write(&input, text).unwrap();
+    let opts = ConvertOptions {
+        to: Some(Format::HepMC2),
+        ..Default::default()
+    };
+    let inputs = [input.to_str().unwrap().to_string()];
+    let s = convert_in_pieces(dir.path(), &inputs, "hepmc2", &opts).unwrap();
+    assert_eq!(s.written, 60);
+    let out = std::fs::read_to_string(dir.path().join("one.hepmc2")).unwrap();
+    for i in 1..=60 {
+        let want = format!(
+            "\nE {i} -1 -1.0 -1.0 -1.0 0 0 3 10003 10001 0 0\nU GEV MM\n\
+             V -1 0 0.0 0.0 {i}.0 0.0 0 2 0\nP 10001 22 "
+        );
+        assert!(out.contains(&want), "event {i}: {out}");
+        let want = format!("\nV -3 0 1.0 2.0 {i}.0 40.0 0 1 0\nP 10005 21 ");
+        assert!(out.contains(&want), "event {i}: {out}");
+    }
+}

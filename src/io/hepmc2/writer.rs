@@ -16,7 +16,10 @@
 //!   `E`, `C`, `H` and `F` when the event has them (`F` with 9 fields when the
 //!   pdf set ids are known, else 7).
 //! - Vertices in arena order, each followed by its orphan incoming particles
-//!   (incoming, no production vertex) and then its outgoing particles.
+//!   (incoming, no production vertex) and then its outgoing particles; each at its
+//!   position, or, when the event's zero positions are unset ones
+//!   ([`Event::zero_position_unset`]: HepMC3 input), a vertex without one where
+//!   HepMC3 places it ([`Event::vertex_position`]), as HepMC3's `WriterAsciiHepMC2`.
 //! - Barcodes: the stored ones when every particle's is positive, every
 //!   vertex's negative, and each unique; else particles 10001.. in write order
 //!   and vertices -1, -2, .. in arena order.
@@ -35,10 +38,11 @@
 
 use super::BarcodeMap;
 use crate::error::{Error, Result};
-use crate::event::{Event, LengthUnit, MomentumUnit, Particle, RunInfo, VertexId};
+use crate::event::{position_unset, Event, LengthUnit, MomentumUnit, Particle, RunInfo, VertexId};
 use crate::io::float::{push_f64, push_int, FloatStyle};
 use crate::io::text::{parse_f64, parse_i64, Fields};
 use crate::io::{out_err, EventBuffer, WriteOptions, DELPHES_MAX_LINE};
+use crate::kinematics::FourVector;
 use std::io::Write;
 
 const HEADER: &[u8] = b"HepMC::Version 2.06.09\nHepMC::IO_GenEvent-START_EVENT_LISTING\n";
@@ -84,6 +88,10 @@ struct Scratch {
     homeless: Vec<u32>,
     /// The extra vertex's barcode when the stored barcodes are used.
     home_barcode: i32,
+    /// Per vertex: where HepMC3 places it (see [`Event::vertex_positions`]), when the
+    /// event's zero positions are unset ones.
+    positions: Vec<FourVector>,
+    marks: Vec<u32>,
     /// The names of the last `N` line checked for a name given twice, and its
     /// count: the line is written for every event, its names change seldom,
     /// so they are compared (as cheap as writing them) and checked only when
@@ -106,6 +114,8 @@ impl<W: Write> Writer<W> {
                 seen_vertices: BarcodeMap::new(-1),
                 homeless: Vec::new(),
                 home_barcode: -1,
+                positions: Vec::new(),
+                marks: Vec::new(),
                 checked_names: (Vec::new(), 0),
             }),
         }
@@ -361,6 +371,17 @@ impl<W: Write> Writer<W> {
         let stored = self.plan(event)?;
         // the extra first vertex of the particles attached to none
         let home = usize::from(!self.scratch.homeless.is_empty());
+        // HepMC2 has no unset position: a vertex whose zeros mean that none was given
+        // (HepMC3 input) is written where HepMC3 places it, its ancestors' place, as
+        // HepMC3's WriterAsciiHepMC2 does. Explicit zeros (HepMC2 input) stay zeros. (No
+        // place set anywhere: every vertex is at zero, nothing to look up.)
+        let inherit = event.zero_position_unset
+            && (event.position.is_some_and(|p| !position_unset(&p))
+                || event.vertices.iter().any(|v| !position_unset(&v.position)));
+        if inherit {
+            let s = &mut *self.scratch;
+            event.vertex_positions(&mut s.positions, &mut s.marks);
+        }
         if 10000u64 + event.particles.len() as u64 > i32::MAX as u64
             || (event.vertices.len() + home) as u64 > i32::MAX as u64
         {
@@ -575,7 +596,12 @@ impl<W: Write> Writer<W> {
             push_int(out, vertex_bc(vi));
             out.push(b' ');
             push_int(out, v.status);
-            for x in [v.position.px, v.position.py, v.position.pz, v.position.e] {
+            let at = if inherit {
+                self.scratch.positions[vi]
+            } else {
+                v.position
+            };
+            for x in [at.px, at.py, at.pz, at.e] {
                 out.push(b' ');
                 push_f64(out, x, style);
             }

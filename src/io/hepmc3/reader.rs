@@ -525,6 +525,8 @@ impl<R: BufRead> Reader<R> {
             )));
         }
         event.position = optional_position(&mut f, &err)?;
+        // a vertex without `@` (or at `@ 0 0 0 0`) has no position of its own in HepMC3
+        event.zero_position_unset = true;
         self.links.begin(n_vertices, n_particles, pos.line);
         // Grow with the data: the arenas keep their capacity between events anyway.
         event.particles.reserve(n_particles.min(1 << 12));
