@@ -1109,6 +1109,13 @@ V -2 0 [2]\nP 3 -2 21 0 0 1 1 0 2\nV -3 0 [3]\nP 4 -3 21 0 0 1 1 0 2\n";
     let back = write_as(Format::HepMC3, &run, &events).unwrap();
     let (_, again) = read_ok(dir.path(), "declared-again.hepmc3", &back);
     same_event(&events[0], &again[0]).unwrap();
+    // The last copy of a repeated `cycles` counts, as for every attribute: `cycles 1` then
+    // `cycles 0` declares none (it was read as declared: any nonzero copy counted).
+    let undone = cycle.replace("U GEV MM\n", "U GEV MM\nA 0 cycles 1\nA 0 cycles 0\n");
+    let e = hostile(dir.path(), "undone.hepmc3", hepmc3(&undone).as_bytes());
+    assert!(e.contains("does not declare cycles"), "{e}");
+    let redone = cycle.replace("U GEV MM\n", "U GEV MM\nA 0 cycles 0\nA 0 cycles 1\n");
+    read_ok(dir.path(), "redone.hepmc3", hepmc3(&redone).as_bytes());
     // A HepMC2 cycle (HepMC2 has no rule against one): -1 -> H -> -2 -> photon -> -1.
     // Read and written in every format; HepMC3 output declares the cycle it breaks.
     let h2 = hepmc2(&H2_EVENT.replace(

@@ -1231,13 +1231,16 @@ impl Links {
         ))
     }
 
-    /// The event has a nonzero `cycles` attribute.
+    /// The event has a nonzero `cycles` attribute: its last copy, the one that counts (see
+    /// [`Self::attributes`]; an earlier nonzero copy overridden by `cycles 0` declared them).
     fn declares_cycles(&self) -> bool {
-        self.attrs.iter().any(|a| {
-            a.id == 0
-                && &self.attr_text[a.name.clone()] == b"cycles"
-                && single(&self.attr_text[a.value.clone()], parse_i64).is_some_and(|c| c != 0)
-        })
+        self.attrs
+            .iter()
+            .rev()
+            .find(|a| a.id == 0 && &self.attr_text[a.name.clone()] == b"cycles")
+            .is_some_and(|a| {
+                single(&self.attr_text[a.value.clone()], parse_i64).is_some_and(|c| c != 0)
+            })
     }
 
     /// Resolve the attributes: understood ones into the model, the rest verbatim.
