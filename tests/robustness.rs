@@ -1067,14 +1067,11 @@ fn self_and_cyclic_lhe_mothers_are_kept_and_written_or_refused_clearly() {
         let back = write_as(Format::Lhe, &run, &events).unwrap();
         let (_, again) = read_ok(dir.path(), &format!("again-{name}"), &back);
         same_event(&events[0], &again[0]).unwrap();
-        // Written everywhere but where the target format cannot hold it: HepMC2 has no
-        // place for a particle without a vertex, HepMC3 no undeclared cycle.
+        // Written everywhere (HepMC2 puts the particle attached to no vertex under a vertex
+        // of its own without incoming particles).
         for format in OUTPUTS {
             let result = write_as(format, &run, &events);
-            let refused = match (name, format) {
-                ("own_mother.lhe", Format::HepMC2) => Some("particle 6 (pdg 21, status 1) is attached to no vertex: HepMC2 cannot write it"),
-                _ => None,
-            };
+            let refused: Option<&str> = None;
             match (result, refused) {
                 (Ok(bytes), None) => assert!(!bytes.is_empty()),
                 (Err(e @ Error::Event { .. }), Some(says)) => {
@@ -1112,6 +1109,13 @@ V -2 0 [2]\nP 3 -2 21 0 0 1 1 0 2\nV -3 0 [3]\nP 4 -3 21 0 0 1 1 0 2\n";
     let back = write_as(Format::HepMC3, &run, &events).unwrap();
     let (_, again) = read_ok(dir.path(), "declared-again.hepmc3", &back);
     same_event(&events[0], &again[0]).unwrap();
+    // The last copy of a repeated `cycles` counts, as for every attribute: `cycles 1` then
+    // `cycles 0` declares none (it was read as declared: any nonzero copy counted).
+    let undone = cycle.replace("U GEV MM\n", "U GEV MM\nA 0 cycles 1\nA 0 cycles 0\n");
+    let e = hostile(dir.path(), "undone.hepmc3", hepmc3(&undone).as_bytes());
+    assert!(e.contains("does not declare cycles"), "{e}");
+    let redone = cycle.replace("U GEV MM\n", "U GEV MM\nA 0 cycles 0\nA 0 cycles 1\n");
+    read_ok(dir.path(), "redone.hepmc3", hepmc3(&redone).as_bytes());
     // A HepMC2 cycle (HepMC2 has no rule against one): -1 -> H -> -2 -> photon -> -1.
     // Read and written in every format; HepMC3 output declares the cycle it breaks.
     let h2 = hepmc2(&H2_EVENT.replace(
