@@ -24,7 +24,7 @@
 //!   vertex's negative, and each unique; else particles 10001.. in write order
 //!   and vertices -1, -2, .. in arena order.
 //! - Integers as integers; floats by [`push_f64`] in the chosen
-//!   [`FloatStyle`](crate::io::FloatStyle) (shortest exact by default).
+//!   [`FloatStyle`] (shortest exact by default).
 //! - Every line below [`DELPHES_MAX_LINE`] bytes unless
 //!   [`WriteOptions::no_line_limit`]; a longer line is an [`Error::Event`] (exit
 //!   3, as for every event the target cannot hold) that names the event and the line.
@@ -32,7 +32,7 @@
 //!   roots such as the outgoing particles of a dissolved vertex without incoming
 //!   particles, LHE particles that attach nowhere) are written first, as the
 //!   outgoing particles of one vertex of their own with no incoming particles, as
-//!   HepMC2 files hold them (single-vertex files, Sherpa); see [`Writer::plan`].
+//!   HepMC2 files hold them (single-vertex files, Sherpa); see `Writer::plan`.
 //!
 //! Each event's text is built in one reused buffer and written with one `write_all`.
 
