@@ -357,8 +357,10 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     let mut announced = false;
     let mut run = RunInfo::default();
     let mut ended = false;
+    let mut init: InitOf = None;
     loop {
         if max_events.is_some_and(|n| stats.events_out + stats.n_skipped >= n) {
+            read_on_for_init(job, &mut reader, &mut index, &mut prod, &mut init)?;
             break;
         }
         if !reader.read_event(&mut prod)? {
@@ -368,6 +370,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
         }
         let i = index;
         index += 1;
+        init_of(job, i, reader.run_info(), &prod, &mut init);
         if i < skip {
             continue;
         }
@@ -389,11 +392,11 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
                 }
                 stats.add(&report);
                 if writer.is_none() {
-                    run = reader.run_info().clone();
+                    run = with_init(reader.run_info().clone(), &init);
                     let o = Output::create(&job.output, false)?;
                     writer = Some(AnyWriter::new(o, job.format, job.write)?);
                 } else if grew(&run, reader.run_info()) {
-                    run = reader.run_info().clone();
+                    run = with_init(reader.run_info().clone(), &init);
                 }
                 if let Some(w) = writer.as_mut() {
                     w.write_event(&out, &run)?;
@@ -408,7 +411,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     }
     progress.finish();
     if writer.is_none() {
-        run = reader.run_info().clone();
+        run = with_init(reader.run_info().clone(), &init);
     }
     // the production's LHE epilogue, read after its last event, when it was read to its end
     // (a chunk but the last: not; see RunInfo::take_epilogue_of)
@@ -420,6 +423,53 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     w.finish(&run)?;
     stats.xwgtup_warning = crate::io::lhe::xwgtup_warning(&run, job.format);
     Ok(stats)
+}
+
+/// An LHE output's init made from a production run without one (HepMC): taken at the
+/// whole run's first production event (position `job.skip`), as quirk-convert takes it,
+/// so that every chunk writes the single run's init (HepMC3's cross section is each
+/// event's own; a chunk's first event is not the run's). See
+/// [`crate::io::lhe::writer::synthesised_init`].
+type InitOf = Option<(Vec<crate::event::Beam>, Vec<crate::event::Process>)>;
+
+fn init_of(job: &MergeJob, i: u64, run: &RunInfo, prod: &Event, init: &mut InitOf) {
+    if job.format == Format::Lhe && i == job.skip && init.is_none() {
+        *init = crate::io::lhe::writer::synthesised_init(run, prod);
+    }
+}
+
+/// A chunk that selects no production event (more chunks than events) reads on to the
+/// run's first one for [`init_of`], so that its LHE init is the others' too (it had one
+/// made without an event, with beams 0, which a join refused), as quirk-convert's does.
+/// Reading from position `index`; only LHE output of a production without an init reads.
+fn read_on_for_init(
+    job: &MergeJob,
+    reader: &mut AnyReader,
+    index: &mut u64,
+    prod: &mut Event,
+    init: &mut InitOf,
+) -> Result<()> {
+    while job.format == Format::Lhe
+        && init.is_none()
+        && *index <= job.skip
+        && reader.run_info().lhe.is_none()
+    {
+        if !reader.read_event(prod)? {
+            break;
+        }
+        init_of(job, *index, reader.run_info(), prod, init);
+        *index += 1;
+    }
+    Ok(())
+}
+
+/// `run` with the init of [`init_of`], when there is one.
+fn with_init(mut run: RunInfo, init: &InitOf) -> RunInfo {
+    if let Some((beams, processes)) = init {
+        run.beams.clone_from(beams);
+        run.processes.clone_from(processes);
+    }
+    run
 }
 
 /// The production reader met weight names after those of `run` (LHE
@@ -456,6 +506,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
     let mut production_events = None;
     let mut run: Option<std::sync::Arc<RunInfo>> = None;
     let end_run = std::sync::Mutex::new(None);
+    let mut init: InitOf = None;
     let source = |mut prod: Event| -> Result<Option<ordered::Item>> {
         loop {
             let at_end = max_events.is_some_and(|n| processed >= n) || {
@@ -463,6 +514,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                 if more {
                     let i = index;
                     index += 1;
+                    init_of(job, i, reader.run_info(), &prod, &mut init);
                     if i < skip {
                         continue;
                     }
@@ -474,7 +526,8 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                         None => None,
                     };
                     if run.as_deref().is_none_or(|r| grew(r, reader.run_info())) {
-                        run = Some(std::sync::Arc::new(reader.run_info().clone()));
+                        let r = with_init(reader.run_info().clone(), &init);
+                        run = Some(std::sync::Arc::new(r));
                     }
                     let r = run.clone().unwrap_or_default();
                     progress.update(reader.bytes_read(), processed);
@@ -489,8 +542,11 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                 true
             };
             if at_end {
+                if production_events.is_none() {
+                    read_on_for_init(job, &mut reader, &mut index, &mut prod, &mut init)?;
+                }
                 progress.finish();
-                let mut end = reader.run_info().clone();
+                let mut end = with_init(reader.run_info().clone(), &init);
                 // the epilogue only when read to the end (as in run_sequential)
                 if production_events.is_none() {
                     end.take_epilogue_of(None);

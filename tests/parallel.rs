@@ -119,6 +119,90 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
     }
 }
 
+/// A HepMC3 production run (its cross section each event's own `GenCrossSection`, running)
+/// merged into LHE: the init is synthesised at the run's first production event, as
+/// quirk-convert makes it, so every chunk writes the single run's init and the chunks
+/// joined are the single run (each chunk took its own first event's cross section, and the
+/// join combined the differing processes); a chunk that selects no event writes it too (it
+/// wrote beams 0 and a process of cross section 0).
+#[test]
+fn merge_chunks_of_a_hepmc3_production_into_lhe_join_into_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let lhe = production_lhe(dir.path(), 23);
+    let h3 = dir.path().join("prod.hepmc3");
+    convert::convert(&[lhe], h3.to_str().unwrap(), &ConvertOptions::default()).unwrap();
+    // a running cross section: event k has 100 + k pb
+    let mut k = 0;
+    let text: String = String::from_utf8(read(&h3))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            if let Some(rest) = l.strip_prefix("A 0 GenCrossSection ") {
+                k += 1;
+                let tail: Vec<&str> = rest.split(' ').skip(1).collect();
+                format!("A 0 GenCrossSection {}.5 {}\n", 100 + k, tail.join(" "))
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert_eq!(k, 23, "the production has a cross section per event");
+    std::fs::write(&h3, text).unwrap();
+    let prod = h3.to_str().unwrap().to_string();
+    let single = dir.path().join("single.lhe");
+    run_merge(&job(&prod, single.to_str().unwrap(), Format::Lhe, 1, None)).unwrap();
+    let reference = read(&single);
+    assert!(
+        String::from_utf8_lossy(&reference).contains(" 101.5 "),
+        "the init has the first event's cross section"
+    );
+    for threads in [1, 2] {
+        let mut parts = Vec::new();
+        // 30 chunks of 23 events: some select none
+        for (i, n) in [(1, 3), (2, 3), (3, 3), (1, 30), (2, 30), (30, 30)] {
+            let p = dir.path().join(format!("c{i}of{n}t{threads}.lhe"));
+            run_merge(&job(
+                &prod,
+                p.to_str().unwrap(),
+                Format::Lhe,
+                threads,
+                Some((i, n)),
+            ))
+            .unwrap();
+            assert_eq!(
+                read(&p)
+                    .split(|&b| b == b'\n')
+                    .take_while(|l| l != b"</init>")
+                    .map(String::from_utf8_lossy)
+                    .collect::<Vec<_>>(),
+                reference
+                    .split(|&b| b == b'\n')
+                    .take_while(|l| l != b"</init>")
+                    .map(String::from_utf8_lossy)
+                    .collect::<Vec<_>>(),
+                "chunk {i} of {n} on {threads} threads: another init"
+            );
+            if n == 3 {
+                parts.push(p.to_str().unwrap().to_string());
+            }
+        }
+        let joined = dir.path().join(format!("joined{threads}.lhe"));
+        convert::convert(
+            &parts,
+            joined.to_str().unwrap(),
+            &ConvertOptions {
+                to: Some(Format::Lhe),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            read(&joined) == reference,
+            "{threads} threads: 3 chunks joined differ from the single run"
+        );
+    }
+}
+
 /// Every event read back from `path` (our reader) carries one weight per
 /// name in force; the names each event was read with.
 fn names_read_back(path: &Path) -> Vec<Vec<String>> {
