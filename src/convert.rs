@@ -605,7 +605,7 @@ fn first_run(this_run: &RunInfo, processes: Option<&[Process]>) -> RunInfo {
 }
 
 /// The beams and processes of an LHE output's synthesised init ([`init_at`]).
-type Init = (Vec<crate::event::Beam>, Vec<Process>);
+pub(crate) type Init = (Vec<crate::event::Beam>, Vec<Process>);
 
 /// The beams and processes of an LHE output's synthesised init at the first
 /// event selected (`event`; `this_run` its reader's, `processes` those taken
@@ -629,7 +629,12 @@ fn init_at(
 
 /// [`first_run`], with the init taken at the first event selected ([`init_at`]).
 fn begin_run(this_run: &RunInfo, processes: Option<&[Process]>, init: Option<&Init>) -> RunInfo {
-    let mut run = first_run(this_run, processes);
+    with_init(first_run(this_run, processes), init)
+}
+
+/// `run` with the beams and processes of `init` ([`init_at`]), when there is one (quirk-merge
+/// takes its init the same way).
+pub(crate) fn with_init(mut run: RunInfo, init: Option<&Init>) -> RunInfo {
     if let Some((beams, processes)) = init {
         run.beams.clone_from(beams);
         run.processes.clone_from(processes);

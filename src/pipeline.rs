@@ -392,11 +392,11 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
                 }
                 stats.add(&report);
                 if writer.is_none() {
-                    run = with_init(reader.run_info().clone(), &init);
+                    run = crate::convert::with_init(reader.run_info().clone(), init.as_ref());
                     let o = Output::create(&job.output, false)?;
                     writer = Some(AnyWriter::new(o, job.format, job.write)?);
                 } else if grew(&run, reader.run_info()) {
-                    run = with_init(reader.run_info().clone(), &init);
+                    run = crate::convert::with_init(reader.run_info().clone(), init.as_ref());
                 }
                 if let Some(w) = writer.as_mut() {
                     w.write_event(&out, &run)?;
@@ -411,7 +411,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
     }
     progress.finish();
     if writer.is_none() {
-        run = with_init(reader.run_info().clone(), &init);
+        run = crate::convert::with_init(reader.run_info().clone(), init.as_ref());
     }
     // the production's LHE epilogue, read after its last event, when it was read to its end
     // (a chunk but the last: not; see RunInfo::take_epilogue_of)
@@ -430,7 +430,7 @@ fn run_sequential(job: &MergeJob) -> Result<MergeStats> {
 /// so that every chunk writes the single run's init (HepMC3's cross section is each
 /// event's own; a chunk's first event is not the run's). See
 /// [`crate::io::lhe::writer::synthesised_init`].
-type InitOf = Option<(Vec<crate::event::Beam>, Vec<crate::event::Process>)>;
+type InitOf = Option<crate::convert::Init>;
 
 fn init_of(job: &MergeJob, i: u64, run: &RunInfo, prod: &Event, init: &mut InitOf) {
     if job.format == Format::Lhe && i == job.skip && init.is_none() {
@@ -461,15 +461,6 @@ fn read_on_for_init(
         *index += 1;
     }
     Ok(())
-}
-
-/// `run` with the init of [`init_of`], when there is one.
-fn with_init(mut run: RunInfo, init: &InitOf) -> RunInfo {
-    if let Some((beams, processes)) = init {
-        run.beams.clone_from(beams);
-        run.processes.clone_from(processes);
-    }
-    run
 }
 
 /// The production reader met weight names after those of `run` (LHE
@@ -526,7 +517,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                         None => None,
                     };
                     if run.as_deref().is_none_or(|r| grew(r, reader.run_info())) {
-                        let r = with_init(reader.run_info().clone(), &init);
+                        let r = crate::convert::with_init(reader.run_info().clone(), init.as_ref());
                         run = Some(std::sync::Arc::new(r));
                     }
                     let r = run.clone().unwrap_or_default();
@@ -546,7 +537,7 @@ fn run_parallel(job: &MergeJob) -> Result<MergeStats> {
                     read_on_for_init(job, &mut reader, &mut index, &mut prod, &mut init)?;
                 }
                 progress.finish();
-                let mut end = with_init(reader.run_info().clone(), &init);
+                let mut end = crate::convert::with_init(reader.run_info().clone(), init.as_ref());
                 // the epilogue only when read to the end (as in run_sequential)
                 if production_events.is_none() {
                     end.take_epilogue_of(None);
