@@ -90,8 +90,9 @@ measure "quirk-convert SMALL.hepmc2 /dev/null --to hepmc3 --threads 1" "$small" 
   "$bin/quirk-convert" "$small" /dev/null --to hepmc3 --threads 1 --quiet
 measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc3 --threads 1" "$big" "$big_events" \
   "$bin/quirk-convert" "$big" /dev/null --to hepmc3 --threads 1 --quiet
-for t in 2 4 8; do
-  # the pipeline holds up to 2N + 4 batches and a state per thread: memory grows with N
+for t in 2 4 8 16 32; do
+  # the pipeline holds up to 2N + 4 batches (of at most 16 MiB of input in all) and a
+  # state per thread: memory grows with N by each thread's own buffers
   measure "quirk-convert BIG.hepmc2 /dev/null --to hepmc2 --threads $t" "$big" "$big_events" \
     "$bin/quirk-convert" "$big" /dev/null --to hepmc2 --threads "$t" --quiet
 done
@@ -172,7 +173,7 @@ else
 fi
 measure "quirk-merge PROD.lhe --jets JETS --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 1" "$prod" "$(grep -c '<event' "$prod")" \
   "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads 1 --quiet
-for t in 2 4 8; do
+for t in 2 4 8 16 32; do
   measure "quirk-merge PROD.lhe ... --threads $t" "$prod" "$(grep -c '<event' "$prod")" \
     "$bin/quirk-merge" "$prod" --jets "$jets" --recycle-jets --efrac 0.6 -o /dev/null --format hepmc2 --threads "$t" --quiet
 done

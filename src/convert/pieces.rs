@@ -44,9 +44,10 @@ const PIECE_BYTES: usize = 1 << 20;
 /// that memory grows by little more than each thread's own buffers.
 const IN_FLIGHT_BYTES: usize = 16 << 20;
 
-/// Pieces are never made smaller than this: below it the commit and the
-/// hand-over per piece begin to cost more than the parsing they divide.
-const MIN_PIECE_BYTES: usize = 256 << 10;
+/// Pieces are never made smaller than this: a piece of 64 KiB takes about 0.1 ms
+/// to parse, several times its commit and hand-over. Down to it the window's
+/// input stays within [`IN_FLIGHT_BYTES`] up to 126 threads (from 256 KiB: 30).
+const MIN_PIECE_BYTES: usize = 64 << 10;
 
 /// The size pieces are cut to with `threads` threads.
 fn piece_bytes(threads: usize) -> usize {
@@ -423,8 +424,12 @@ impl ordered::Chunks for Pieces<'_> {
         if let Ok(mut s) = self.spare.lock() {
             if s.len() < 8 {
                 s.push(chunk.bytes);
+                return;
             }
         }
+        // (freed whole, a piece's buffer would raise glibc's mmap threshold and
+        // leave later pieces resident in the arenas: see `ordered::release`)
+        ordered::release(chunk.bytes);
     }
 }
 

@@ -232,6 +232,10 @@ impl Splitter {
         }
         let old = self.filled;
         if self.carry.len() < old + n {
+            // exact growth: a piece's buffer is kept (and reused) at the size it
+            // reached, and doubling would hold up to twice that in every piece of
+            // the window
+            self.carry.reserve_exact(old + n - self.carry.len());
             self.carry.resize(old + n, 0);
         }
         loop {
