@@ -774,13 +774,6 @@ pub(crate) mod ordered {
         chunk: Option<(C::Chunk, C::Ctx)>,
     }
 
-    /// Written buffers kept for reuse by each thread: two, and fewer beyond 8
-    /// threads, so that all the threads' together stay at 16 (each holds about a
-    /// batch's output, up to a few MB).
-    pub(crate) fn pool_size(threads: usize) -> usize {
-        (16 / threads.max(1)).min(2)
-    }
-
     /// Drop a written buffer so that its memory leaves the process.
     ///
     /// glibc serves blocks above its mmap threshold (128 KiB at start) with
@@ -1261,9 +1254,8 @@ pub(crate) mod ordered {
             if let Some((_, last)) = d.wrote.runs {
                 c.run = Some(last);
             }
-            let kept = pool_size(self.spec.threads);
             match c.pools.get_mut(d.owner) {
-                Some(p) if p.len() < kept => p.push(d.bytes),
+                Some(p) if p.len() < 2 => p.push(d.bytes),
                 _ => release(d.bytes),
             }
             match d.failure {
@@ -1552,19 +1544,6 @@ pub(crate) mod ordered {
                     held <= 16 * BATCH as u64 || b == 1,
                     "{threads} threads: {held} events held"
                 );
-            }
-        }
-
-        /// The written buffers kept for reuse: two per thread up to 8 threads,
-        /// then fewer, never more than 16 in all.
-        #[test]
-        fn written_buffers_kept_stay_at_16_whatever_the_threads() {
-            for threads in 1..=8 {
-                assert_eq!(pool_size(threads), 2, "{threads} threads");
-            }
-            for threads in 9..=200 {
-                assert!(pool_size(threads) < 2, "{threads} threads");
-                assert!(pool_size(threads) * threads <= 16, "{threads} threads");
             }
         }
 

@@ -157,6 +157,9 @@ struct Pieces<'a> {
     latest: Mutex<Option<Ctx>>,
     end_run: &'a Mutex<Option<Arc<RunInfo>>>,
     spare: Mutex<Vec<Vec<u8>>>,
+    /// The most buffers `spare` keeps: as many as the window holds pieces, so
+    /// that every piece's buffer comes back (a new one costs its page faults).
+    spare_max: usize,
     /// Pieces parsed again at the commit.
     redone: std::sync::atomic::AtomicU64,
 }
@@ -422,7 +425,7 @@ impl ordered::Chunks for Pieces<'_> {
 
     fn recycle(&self, chunk: Piece) {
         if let Ok(mut s) = self.spare.lock() {
-            if s.len() < 8 {
+            if s.len() < self.spare_max {
                 s.push(chunk.bytes);
                 return;
             }
@@ -472,6 +475,7 @@ pub(super) fn convert(
         latest: Mutex::new(None),
         end_run: &end_run,
         spare: Mutex::new(Vec::new()),
+        spare_max: usize::try_from(ordered::window(opts.threads.max(1))).unwrap_or(usize::MAX),
         redone: Default::default(),
     };
     let spec = ordered::OutputSpec {
