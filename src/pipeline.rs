@@ -774,6 +774,18 @@ pub(crate) mod ordered {
         chunk: Option<(C::Chunk, C::Ctx)>,
     }
 
+    /// Written buffers kept for reuse by each thread: two up to 8 threads, then
+    /// one (a thread whose own are gone takes another's, see
+    /// [`Shared::swap_memory`]): each holds a batch's output, up to a few MB, and
+    /// two on every one of 16-32 threads took quirk-merge from 71-98 MB to 80-136.
+    pub(crate) fn pool_size(threads: usize) -> usize {
+        if threads <= 8 {
+            2
+        } else {
+            1
+        }
+    }
+
     /// Drop a written buffer so that its memory leaves the process.
     ///
     /// glibc serves blocks above its mmap threshold (128 KiB at start) with
@@ -1045,7 +1057,12 @@ pub(crate) mod ordered {
                 .commit
                 .lock()
                 .ok()
-                .and_then(|mut c| c.pools.get_mut(local.id).and_then(|p| p.pop()))
+                .and_then(|mut c| {
+                    let own = c.pools.get_mut(local.id).and_then(|p| p.pop());
+                    // beyond 8 threads a thread keeps at most one, so take another's
+                    // rather than a new buffer (whose pages would fault in again)
+                    own.or_else(|| c.pools.iter_mut().find_map(|p| p.pop()))
+                })
                 .unwrap_or_default();
             local.mem.take_kept(recycled)
         }
@@ -1254,8 +1271,9 @@ pub(crate) mod ordered {
             if let Some((_, last)) = d.wrote.runs {
                 c.run = Some(last);
             }
+            let kept = pool_size(self.spec.threads);
             match c.pools.get_mut(d.owner) {
-                Some(p) if p.len() < 2 => p.push(d.bytes),
+                Some(p) if p.len() < kept => p.push(d.bytes),
                 _ => release(d.bytes),
             }
             match d.failure {

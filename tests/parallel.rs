@@ -77,7 +77,7 @@ fn merge_output_is_the_same_for_every_thread_count_and_chunking() {
         let stats = run_merge(&job(&prod, single.to_str().unwrap(), format, 1, None)).unwrap();
         assert_eq!(stats.events_out, 37);
         let reference = read(&single);
-        for threads in [2, 3, 5, 8] {
+        for threads in [2, 3, 5, 8, 12] {
             let p = dir.path().join(format!("t{threads}.{}", format.name()));
             let s = run_merge(&job(&prod, p.to_str().unwrap(), format, threads, None)).unwrap();
             assert_eq!(s.events_out, 37);
@@ -493,7 +493,8 @@ fn convert_with_threads(
 }
 
 /// Inputs of many batches (a batch closes at 8192 input particles): the
-/// shipped fixtures and an LHE file of 5000 events, to every format.
+/// shipped fixtures and an LHE file of 5000 events, to every format (12 threads:
+/// smaller pieces and one written buffer kept per thread, others' taken).
 #[test]
 fn convert_output_of_many_batches_is_the_same_for_every_thread_count() {
     let dir = tempfile::tempdir().unwrap();
@@ -517,7 +518,7 @@ fn convert_output_of_many_batches_is_the_same_for_every_thread_count() {
     for input in &inputs {
         let input = input.to_str().unwrap().to_string();
         for to in [Format::HepMC2, Format::HepMC3, Format::Lhe] {
-            let (one, many) = convert_with_threads(dir.path(), &input, to, "out", &[2, 3]);
+            let (one, many) = convert_with_threads(dir.path(), &input, to, "out", &[2, 3, 12]);
             for s in many {
                 assert_eq!(s.written, one.written);
             }
