@@ -776,9 +776,10 @@ pub(crate) mod ordered {
 
     /// Written buffers kept for reuse by each thread: two up to 8 threads, then
     /// one (a thread whose own are gone takes another's, see
-    /// [`Shared::swap_memory`]): each holds a batch's output, up to a few MB, and
-    /// two on every one of 16-32 threads took quirk-merge from 71-98 MB to 80-136.
-    pub(crate) fn pool_size(threads: usize) -> usize {
+    /// [`Shared::swap_memory`]). Each holds a batch's output, up to a few MB:
+    /// two each on 16 / 32 threads held quirk-merge at 72 / 130 MB, one each at
+    /// 60 / 100 MB, with the same CPU time.
+    fn pool_size(threads: usize) -> usize {
         if threads <= 8 {
             2
         } else {
@@ -1059,8 +1060,8 @@ pub(crate) mod ordered {
                 .ok()
                 .and_then(|mut c| {
                     let own = c.pools.get_mut(local.id).and_then(|p| p.pop());
-                    // beyond 8 threads a thread keeps at most one, so take another's
-                    // rather than a new buffer (whose pages would fault in again)
+                    // none of its own left (beyond 8 threads it keeps one): another
+                    // thread's rather than a new buffer, whose pages fault in again
                     own.or_else(|| c.pools.iter_mut().find_map(|p| p.pop()))
                 })
                 .unwrap_or_default();

@@ -231,15 +231,18 @@ impl Splitter {
             return false;
         }
         let old = self.filled;
-        if self.carry.len() < old + n {
+        let need = old + n;
+        if self.carry.len() < need {
             // growth by an eighth, not doubling: a piece's buffer is kept (and
             // reused) at the size it reached, and doubling would hold up to twice
             // that in every piece of the window; an eighth still bounds the copies
             // of a piece read on step by step (a large event) to a few times its size
             let cap = self.carry.capacity();
-            let want = (old + n).max(if old + n > cap { cap + cap / 8 } else { 0 });
-            self.carry.reserve_exact(want - self.carry.len());
-            self.carry.resize(old + n, 0);
+            if need > cap {
+                self.carry
+                    .reserve_exact(need.max(cap + cap / 8) - self.carry.len());
+            }
+            self.carry.resize(need, 0);
         }
         loop {
             match self.inner.read(&mut self.carry[old..old + n]) {
