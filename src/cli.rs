@@ -185,6 +185,21 @@ fn exit_code(err: &anyhow::Error) -> u8 {
     2
 }
 
+/// The threads `--threads N` asks for: N, or with 0 one per CPU this process
+/// may run on (`nproc`: the affinity mask and cgroup quota, so a batch job
+/// gets the cores it was given), at most 256, as `xz -T0` and `zstd -T0` do.
+pub fn threads(n: u64) -> usize {
+    match n {
+        0 => std::thread::available_parallelism()
+            .map_or(1, |c| c.get())
+            .min(MAX_THREADS),
+        n => usize::try_from(n).unwrap_or(MAX_THREADS).min(MAX_THREADS),
+    }
+}
+
+/// The most threads `--threads` takes.
+pub const MAX_THREADS: usize = 256;
+
 /// Parse `I/N` of `--chunk` (1-based I, 1 <= I <= N).
 pub fn parse_chunk(s: &str) -> Result<(u64, u64), String> {
     let (i, n) = s

@@ -302,7 +302,7 @@ fn usage_errors_exit_1_and_write_nothing() {
         ),
         (
             MERGE,
-            vec![prod, "--efrac", "0.5", "--threads", "0", "-o", out_s],
+            vec![prod, "--efrac", "0.5", "--threads", "257", "-o", out_s],
             "--threads",
         ),
         (
@@ -2340,5 +2340,59 @@ fn a_jets_file_without_a_scalar_is_refused_or_named_in_the_warning() {
             ),
         "{}",
         r.stderr
+    );
+}
+
+/// `--threads 0` takes one thread per CPU this process may use (as `xz -T0`
+/// and `zstd -T0`), and the bytes are those of one thread.
+#[test]
+fn threads_0_takes_every_cpu_and_writes_the_bytes_of_one_thread() {
+    assert_eq!(
+        quirk_merge::cli::threads(0),
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    );
+    assert_eq!(quirk_merge::cli::threads(3), 3);
+    assert_eq!(
+        quirk_merge::cli::threads(u64::MAX),
+        quirk_merge::cli::MAX_THREADS
+    );
+    let dir = tempdir();
+    let prod = file(dir.path(), "prod.lhe", production_lhe(40, &[]));
+    let mut merged = Vec::new();
+    for threads in ["1", "0"] {
+        let out = dir.path().join(format!("merged{threads}.hepmc3"));
+        let args = [path_str(&prod), "--efrac", "0.3", "--format", "hepmc3"];
+        let r = run(
+            MERGE,
+            &[&args[..], &["--threads", threads, "-o", path_str(&out)]].concat(),
+        );
+        assert_eq!(r.code, Some(0), "--threads {threads}: {}", r.stderr);
+        merged.push(std::fs::read(&out).unwrap());
+    }
+    assert!(
+        merged[0] == merged[1],
+        "quirk-merge --threads 0: bytes differ"
+    );
+    let mut converted = Vec::new();
+    for threads in ["1", "0"] {
+        let out = dir.path().join(format!("converted{threads}.hepmc2"));
+        let input = dir.path().join("merged1.hepmc3");
+        let r = run(
+            CONVERT,
+            &[
+                path_str(&input),
+                path_str(&out),
+                "--to",
+                "hepmc2",
+                "--threads",
+                threads,
+            ],
+        );
+        assert_eq!(r.code, Some(0), "--threads {threads}: {}", r.stderr);
+        converted.push(std::fs::read(&out).unwrap());
+    }
+    assert!(
+        converted[0] == converted[1],
+        "quirk-convert --threads 0: bytes differ"
     );
 }

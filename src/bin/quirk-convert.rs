@@ -66,8 +66,8 @@ struct Args {
     /// (independent runs whose numbering restarts; the chunks of one run go in order, each once).
     #[arg(long)]
     any_order: bool,
-    /// Threads in all: for parsing (HepMC2, HepMC3 and LHE files, without -n/--chunk), formatting and compression (the output bytes do not depend on it).
-    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
+    /// Threads in all: for parsing (HepMC2, HepMC3 and LHE files, without -n/--chunk), formatting and compression (the output bytes do not depend on it; 0: one per CPU this process may use, as nproc counts them).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(0..=256))]
     threads: u64,
     /// Fail unless every event read is written or skipped by --skip/--chunk (quirk-convert drops
     /// no event; the summary counts them all). For scripts that pass --strict to both tools.
@@ -139,7 +139,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         chunk: args.chunk,
         renumber: args.renumber,
         any_order: args.any_order,
-        threads: args.threads as usize,
+        threads: quirk_merge::cli::threads(args.threads),
         strict: args.strict,
         piece_bytes: 0,
         max_piece_bytes: 0,

@@ -99,8 +99,8 @@ struct Args {
     /// Allow HepMC lines longer than Delphes' 16 KiB limit (a production event's many weights or long attributes).
     #[arg(long)]
     no_line_limit: bool,
-    /// Worker threads for merging, formatting and compressing (the output bytes do not depend on it).
-    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=256))]
+    /// Worker threads for merging, formatting and compressing (the output bytes do not depend on it; 0: one per CPU this process may use, as nproc counts them).
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(0..=256))]
     threads: u64,
     /// Print no summary.
     #[arg(short, long)]
@@ -175,7 +175,7 @@ fn run(args: Args) -> anyhow::Result<()> {
         strict: args.strict,
         progress: !args.quiet,
         verbose: !args.quiet,
-        threads: args.threads as usize,
+        threads: quirk_merge::cli::threads(args.threads),
     };
     job.config.validate()?;
     let stats = pipeline::run_merge(&job)?;
