@@ -289,17 +289,12 @@ pub fn convert(inputs: &[String], output: &str, opts: &ConvertOptions) -> Result
             }
             summary.written += 1;
         }
-        // at the input's end: the LHE epilogue written is that of the last input
-        match run.as_mut() {
-            Some(r) => r.take_epilogue_of(Some(reader.run_info())),
-            None => {
-                run = Some(begin_run(
-                    reader.run_info(),
-                    processes.as_deref(),
-                    init.as_ref(),
-                ))
-            }
-        }
+        input_ended(
+            &mut run,
+            reader.run_info(),
+            processes.as_deref(),
+            init.as_ref(),
+        );
     }
     let run = run.unwrap_or_default();
     let writer = match writer {
@@ -470,12 +465,7 @@ fn convert_parallel(
             }
             let Some(r) = reader.as_mut() else { continue };
             if !r.read_event(&mut event)? {
-                match run.as_mut() {
-                    Some(x) => x.take_epilogue_of(Some(r.run_info())),
-                    None => {
-                        run = Some(begin_run(r.run_info(), processes.as_deref(), init.as_ref()))
-                    }
-                }
+                input_ended(&mut run, r.run_info(), processes.as_deref(), init.as_ref());
                 reader = None;
                 input_index += 1;
                 continue;
@@ -630,6 +620,21 @@ fn init_at(
 /// [`first_run`], with the init taken at the first event selected ([`init_at`]).
 fn begin_run(this_run: &RunInfo, processes: Option<&[Process]>, init: Option<&Init>) -> RunInfo {
     with_init(first_run(this_run, processes), init)
+}
+
+/// At the end of an input read to its end (`this_run` its reader's): the run written begins
+/// there if no event began it, else takes that input's LHE epilogue (the epilogue written is
+/// the last input's).
+fn input_ended(
+    run: &mut Option<RunInfo>,
+    this_run: &RunInfo,
+    processes: Option<&[Process]>,
+    init: Option<&Init>,
+) {
+    match run {
+        Some(r) => r.take_epilogue_of(Some(this_run)),
+        None => *run = Some(begin_run(this_run, processes, init)),
+    }
 }
 
 /// `run` with the beams and processes of `init` ([`init_at`]), when there is one (quirk-merge

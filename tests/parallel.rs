@@ -710,15 +710,7 @@ fn chunks_hold_every_event_however_the_e_lines_are_written() {
 fn chunks_of_running_cross_sections_join_into_the_single_run() {
     let dir = tempfile::tempdir().unwrap();
     let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
-    let hepmc2 = to("dijet.hepmc2");
-    std::fs::write(&hepmc2, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
-    let hepmc3 = to("dijet.hepmc3");
-    convert::convert(
-        std::slice::from_ref(&hepmc2),
-        &hepmc3,
-        &ConvertOptions::default(),
-    )
-    .unwrap();
+    let (hepmc2, hepmc3) = dijet_hepmc2_and_hepmc3(dir.path());
     for (input, format, skip) in [
         (&hepmc2, Format::Lhe, 0),
         (&hepmc2, Format::Lhe, 5),
@@ -770,15 +762,7 @@ fn chunks_of_running_cross_sections_join_into_the_single_run() {
 fn chunks_that_select_no_event_write_the_init_of_the_others() {
     let dir = tempfile::tempdir().unwrap();
     let to = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
-    let hepmc2 = to("dijet.hepmc2");
-    std::fs::write(&hepmc2, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
-    let hepmc3 = to("dijet.hepmc3");
-    convert::convert(
-        std::slice::from_ref(&hepmc2),
-        &hepmc3,
-        &ConvertOptions::default(),
-    )
-    .unwrap();
+    let (hepmc2, hepmc3) = dijet_hepmc2_and_hepmc3(dir.path());
     let head = |path: &str| {
         let text = read_string(path);
         let end = text.find("</init>").unwrap();
@@ -932,6 +916,22 @@ fn convert_in_pieces_of(
         }
     }
     one.map(|(s, _)| s)
+}
+
+/// The dijet fixture in `dir` as HepMC2 (`dijet.hepmc2`) and converted to HepMC3
+/// (`dijet.hepmc3`): their paths.
+fn dijet_hepmc2_and_hepmc3(dir: &Path) -> (String, String) {
+    let to = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let hepmc2 = to("dijet.hepmc2");
+    std::fs::write(&hepmc2, fixture_text("qcd_dijet.hepmc2.gz")).unwrap();
+    let hepmc3 = to("dijet.hepmc3");
+    convert::convert(
+        std::slice::from_ref(&hepmc2),
+        &hepmc3,
+        &ConvertOptions::default(),
+    )
+    .unwrap();
+    (hepmc2, hepmc3)
 }
 
 fn fixture_text(name: &str) -> String {

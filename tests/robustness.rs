@@ -1424,13 +1424,7 @@ fn non_utf8_in_free_text_and_in_numbers_is_an_error() {
     ];
     for (name, bytes) in free {
         let at = std::str::from_utf8(&bytes).unwrap_err().valid_up_to();
-        let line = bytes[..at].iter().filter(|&&b| b == b'\n').count() + 1;
-        let column = at
-            - bytes[..at]
-                .iter()
-                .rposition(|&b| b == b'\n')
-                .map_or(0, |n| n + 1)
-            + 1;
+        let (line, column) = common::line_and_column(&bytes, at);
         let e = read_error(dir.path(), name, &bytes);
         let msg = e.to_string();
         assert!(msg.contains(&format!("{name}:{line}")), "{name}: {msg}");

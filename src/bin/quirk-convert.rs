@@ -67,7 +67,7 @@ struct Args {
     #[arg(long)]
     any_order: bool,
     /// Threads in all: for parsing (HepMC2, HepMC3 and LHE files, without -n/--chunk), formatting and compression (the output bytes do not depend on it; 0: one per CPU this process may use, as nproc counts them).
-    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(0..=256))]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(0..=quirk_merge::cli::MAX_THREADS as u64))]
     threads: u64,
     /// Fail unless every event read is written or skipped by --skip/--chunk (quirk-convert drops
     /// no event; the summary counts them all). For scripts that pass --strict to both tools.

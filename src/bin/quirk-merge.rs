@@ -100,7 +100,7 @@ struct Args {
     #[arg(long)]
     no_line_limit: bool,
     /// Worker threads for merging, formatting and compressing (the output bytes do not depend on it; 0: one per CPU this process may use, as nproc counts them).
-    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(0..=256))]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u64).range(0..=quirk_merge::cli::MAX_THREADS as u64))]
     threads: u64,
     /// Print no summary.
     #[arg(short, long)]

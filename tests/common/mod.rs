@@ -161,6 +161,19 @@ pub fn fixtures_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures"))
 }
 
+/// The 1-based line and column (in bytes) of byte `at` of `text`.
+pub fn line_and_column(text: &[u8], at: usize) -> (usize, usize) {
+    let before = &text[..at];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let column = at
+        - before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |n| n + 1)
+        + 1;
+    (line, column)
+}
+
 /// One text per `§` of `template`: that `§` is the Latin-1 byte 0xE9 (`é`, not UTF-8), the
 /// others `x`; with the 1-based line and column (in bytes) of the 0xE9.
 pub fn latin1_at_each_mark(template: &str) -> Vec<(Vec<u8>, u64, usize)> {
@@ -180,14 +193,8 @@ pub fn latin1_at_each_mark(template: &str) -> Vec<(Vec<u8>, u64, usize)> {
                 }
                 text.extend_from_slice(piece.as_bytes());
             }
-            let line = text[..at].iter().filter(|&&b| b == b'\n').count() as u64 + 1;
-            let column = at
-                - text[..at]
-                    .iter()
-                    .rposition(|&b| b == b'\n')
-                    .map_or(0, |n| n + 1)
-                + 1;
-            (text, line, column)
+            let (line, column) = line_and_column(&text, at);
+            (text, line as u64, column)
         })
         .collect()
 }
